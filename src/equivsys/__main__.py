@@ -1,0 +1,5 @@
+"""``python -m equivsys`` runs the command line."""
+
+from equivsys.cli import main
+
+raise SystemExit(main())
