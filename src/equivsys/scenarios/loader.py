@@ -1,0 +1,316 @@
+"""Load and validate scenario files (TOML); data only, never executed.
+
+Errors name the file, the key (as a dotted path) and what was expected.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from equivsys.scenarios.schema import MAX_SAMPLES, MAX_STATES, SCHEMA, Key, Table
+
+__all__ = ["Scenario", "ScenarioError", "load_scenario", "builtin_scenarios", "validate"]
+
+
+class ScenarioError(ValueError):
+    """A scenario file or table is invalid; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name.
+    data : dict
+        The validated TOML content (a deep copy; nested dicts and lists).
+    source : str
+        Where it came from (file path or ``builtin:NAME``).
+    """
+
+    name: str
+    data: dict
+    source: str
+
+    def get(self, table: str, key: str, default: Any = None) -> Any:
+        """Value of ``[table] key`` or ``default``.
+
+        Parameters
+        ----------
+        table : str
+            Top-level table name.
+        key : str
+            Key inside the table.
+        default : object
+            Returned when missing.
+
+        Returns
+        -------
+        object
+            The value.
+        """
+        return self.data.get(table, {}).get(key, default)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_number(v, path, src, spec: Key):
+    if not _is_number(v) or not math.isfinite(v):
+        raise ScenarioError(f"{src}: {path}: expected a finite number, got {v!r}")
+    if spec.positive and v <= 0:
+        raise ScenarioError(f"{src}: {path}: expected a number > 0, got {v!r}")
+    if spec.nonneg and v < 0:
+        raise ScenarioError(f"{src}: {path}: expected a number >= 0, got {v!r}")
+
+
+def _check_array(v, path, src, spec: Key, depth=0):
+    if depth > 4:
+        raise ScenarioError(f"{src}: {path}: arrays nest at most 4 deep")
+    if isinstance(v, list):
+        if len(v) > MAX_STATES * MAX_STATES:
+            raise ScenarioError(f"{src}: {path}: array too large ({len(v)} entries)")
+        for i, e in enumerate(v):
+            _check_array(e, f"{path}[{i}]", src, spec, depth + 1)
+    else:
+        _check_number(v, path, src, spec)
+
+
+def _validate_key(v, spec: Key, path: str, src: str):
+    k = spec.kind
+    if k == "str":
+        if not isinstance(v, str):
+            raise ScenarioError(f"{src}: {path}: expected a string, got {v!r}")
+        if spec.choices and v not in spec.choices:
+            raise ScenarioError(f"{src}: {path}: expected one of {list(spec.choices)}, got {v!r}")
+    elif k == "bool":
+        if not isinstance(v, bool):
+            raise ScenarioError(f"{src}: {path}: expected true or false, got {v!r}")
+    elif k == "int":
+        if not isinstance(v, int) or isinstance(v, bool):
+            raise ScenarioError(f"{src}: {path}: expected an integer, got {v!r}")
+        _check_number(v, path, src, spec)
+    elif k == "float":
+        _check_number(v, path, src, spec)
+    elif k in ("vector", "int-list"):
+        if not isinstance(v, list) or len(v) == 0:
+            raise ScenarioError(f"{src}: {path}: expected a non-empty list of numbers, got {v!r}")
+        if len(v) > MAX_STATES * MAX_STATES:
+            raise ScenarioError(f"{src}: {path}: list too long ({len(v)})")
+        for i, e in enumerate(v):
+            if k == "int-list" and (not isinstance(e, int) or isinstance(e, bool) or e < 1):
+                raise ScenarioError(f"{src}: {path}[{i}]: expected an integer >= 1, got {e!r}")
+            _check_number(e, f"{path}[{i}]", src, spec)
+    elif k == "number-or-vector":
+        if isinstance(v, list):
+            _validate_key(v, Key("vector", positive=spec.positive, nonneg=spec.nonneg), path, src)
+        else:
+            _check_number(v, path, src, spec)
+    elif k == "matrix":
+        if not isinstance(v, list) or not v or not all(isinstance(row, list) for row in v):
+            raise ScenarioError(f"{src}: {path}: expected a matrix (list of lists), got {v!r}")
+        width = len(v[0])
+        if len(v) > MAX_STATES or width > MAX_STATES or width == 0:
+            raise ScenarioError(
+                f"{src}: {path}: matrix dimensions must be 1..{MAX_STATES}, "
+                f"got {len(v)} x {width}"
+            )
+        for i, row in enumerate(v):
+            if len(row) != width:
+                raise ScenarioError(
+                    f"{src}: {path}: row {i} has {len(row)} entries, expected {width}"
+                )
+            for j, e in enumerate(row):
+                _check_number(e, f"{path}[{i}][{j}]", src, spec)
+    elif k == "array":
+        _check_array(v, path, src, spec)
+    elif k == "table-list":
+        if not isinstance(v, list) or not v or not all(isinstance(t, dict) for t in v):
+            raise ScenarioError(f"{src}: {path}: expected an array of tables, got {v!r}")
+        if len(v) > MAX_STATES:
+            raise ScenarioError(f"{src}: {path}: at most {MAX_STATES} entries")
+        for i, t in enumerate(v):
+            _validate_table(t, spec.item, f"{path}[{i}]", src)
+    elif k == "table":
+        if not isinstance(v, dict):
+            raise ScenarioError(f"{src}: {path}: expected a table, got {v!r}")
+        for kk, vv in v.items():
+            if isinstance(vv, str):
+                continue
+            _check_array(vv, f"{path}.{kk}", src, Key("array"))
+    elif k == "any-number":
+        _check_number(v, path, src, spec)
+    else:  # pragma: no cover - schema error
+        raise AssertionError(f"unknown key kind {k}")
+
+
+def _validate_table(d, table: Table, path: str, src: str):
+    if not isinstance(d, dict):
+        raise ScenarioError(f"{src}: {path}: expected a table, got {d!r}")
+    for key in d:
+        if key not in table.keys:
+            raise ScenarioError(
+                f"{src}: {path}.{key}: unknown key (expected one of {sorted(table.keys)})"
+            )
+    for key, spec in table.keys.items():
+        if key in d:
+            _validate_key(d[key], spec, f"{path}.{key}", src)
+        elif spec.required:
+            raise ScenarioError(f"{src}: {path}.{key}: required key is missing")
+
+
+def _cross_checks(d: dict, src: str) -> None:
+    plant = d["plant"]
+    has_abh = all(k in plant for k in ("A", "B", "H"))
+    if "modes" in plant:
+        if any(k in plant for k in ("A", "B", "H")):
+            raise ScenarioError(f"{src}: plant: give either A, B, H or modes, not both")
+        n = 2 * len(plant["modes"])
+    elif has_abh:
+        A, B, H = plant["A"], plant["B"], plant["H"]
+        n = len(A)
+        if len(A[0]) != n:
+            raise ScenarioError(f"{src}: plant.A: expected a square matrix, got {n} x {len(A[0])}")
+        if len(B) != n:
+            raise ScenarioError(f"{src}: plant.B: expected {n} rows (like A), got {len(B)}")
+        if len(H[0]) != n:
+            raise ScenarioError(
+                f"{src}: plant.H: expected {n} columns (like A), got {len(H[0])}"
+            )
+    else:
+        raise ScenarioError(f"{src}: plant: expected A, B and H, or modes")
+    if "x0" in plant and len(plant["x0"]) != n:
+        raise ScenarioError(f"{src}: plant.x0: expected {n} entries, got {len(plant['x0'])}")
+    s = d["sampling"]
+    n_samples = s["rate_hz"] * s["duration_s"]
+    if n_samples > MAX_SAMPLES:
+        raise ScenarioError(
+            f"{src}: sampling: run of {n_samples:.0f} samples exceeds the limit {MAX_SAMPLES}"
+        )
+    ev = d.get("evaluation", {})
+    for t in ev.get("at_s", []):
+        if t > s["duration_s"]:
+            raise ScenarioError(
+                f"{src}: evaluation.at_s: time {t} is beyond the run (duration_s = "
+                f"{s['duration_s']})"
+            )
+    n_modes = len(plant.get("modes", []))
+    for key in ("truth_modes",):
+        for i in ev.get(key, []):
+            if i > n_modes:
+                raise ScenarioError(f"{src}: evaluation.{key}: plant has no mode {i}")
+    for i in d.get("identifier", {}).get("known_modes", []):
+        if i > n_modes:
+            raise ScenarioError(f"{src}: identifier.known_modes: plant has no mode {i}")
+    if d["kind"] == "identification":
+        for t in ("input", "identifier"):
+            if t not in d:
+                raise ScenarioError(f"{src}: {t}: an identification scenario needs this table")
+
+
+def validate(data: dict, source: str = "<scenario>") -> Scenario:
+    """Validate a scenario dictionary against :data:`~equivsys.scenarios.schema.SCHEMA`.
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML content.
+    source : str
+        Name used in error messages (the file path).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario (deep copy of ``data``).
+
+    Examples
+    --------
+    >>> validate({"name": "x", "kind": "identification"})
+    Traceback (most recent call last):
+    ...
+    equivsys.scenarios.loader.ScenarioError: <scenario>: plant: required table is missing
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a TOML table at the top level")
+    for key in data:
+        if key not in SCHEMA:
+            raise ScenarioError(f"{source}: {key}: unknown key (expected one of {sorted(SCHEMA)})")
+    for key, spec in SCHEMA.items():
+        if key not in data:
+            if spec.required:
+                what = "table" if isinstance(spec, Table) else "key"
+                raise ScenarioError(f"{source}: {key}: required {what} is missing")
+            continue
+        if isinstance(spec, Table):
+            _validate_table(data[key], spec, key, source)
+        else:
+            _validate_key(data[key], spec, key, source)
+    _cross_checks(data, source)
+    return Scenario(name=data["name"], data=copy.deepcopy(data), source=source)
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios shipped inside the package.
+
+    Returns
+    -------
+    list of str
+        Sorted scenario names (file stems).
+
+    Examples
+    --------
+    >>> "first-order-demo" in builtin_scenarios()
+    True
+    """
+    folder = resources.files("equivsys.scenarios")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name, or a scenario file by path, and validate it.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name (see :func:`builtin_scenarios`) or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Examples
+    --------
+    >>> load_scenario("first-order-demo").get("sampling", "rate_hz")
+    5.0
+    """
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"{p}: no such scenario file")
+        src = str(p)
+        text = p.read_bytes()
+    else:
+        name = str(name_or_path)
+        if name not in builtin_scenarios():
+            raise ScenarioError(
+                f"{name}: unknown scenario (built-in: {', '.join(builtin_scenarios())})"
+            )
+        src = f"builtin:{name}"
+        text = (resources.files("equivsys.scenarios") / f"{name}.toml").read_bytes()
+    if len(text) > 1_000_000:
+        raise ScenarioError(f"{src}: file larger than 1 MB")
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{src}: not valid TOML: {exc}") from exc
+    return validate(data, src)
