@@ -1,0 +1,27 @@
+"""Recursive identification (spec 01): MIMO LMS, IMLMS, batch numerator least squares, RLS.
+
+``LMS`` and ``IMLMS`` share one compiled kernel (``_kernels``); ``RLS`` is the baseline a user
+would otherwise pick; ``estimate_numerator`` is the batch numerator of eqs 2.52-2.63.
+"""
+
+from equivsys.identify.imlms import IMLMS
+from equivsys.identify.lms import LMS
+from equivsys.identify.numerator import (
+    InsufficientExcitation,
+    NumeratorFit,
+    NumeratorWindow,
+    estimate_numerator,
+)
+from equivsys.identify.regressor import History
+from equivsys.identify.rls import RLS
+
+__all__ = [
+    "LMS",
+    "IMLMS",
+    "RLS",
+    "History",
+    "estimate_numerator",
+    "NumeratorWindow",
+    "NumeratorFit",
+    "InsufficientExcitation",
+]

@@ -1,0 +1,242 @@
+"""Batch least-squares numerator with a known denominator (spec 01 section 5, eqs 2.52-2.63).
+
+For each output l, with the shared alpha (order n) and numerator order n'::
+
+    y'_l(k) = y_l(k) - sum_{i=1..n} alpha_i y_l(k-i)                 (2.54)
+    u(k)    = [u_1(k-1) .. u_1(k-n'), .., u_m(k-1) .. u_m(k-n')]'    (2.56)
+    Y'_l    = U theta_l + e_l,   theta_l = argmin |e_l|^2             (2.60-2.63, W = I)
+
+solved for all outputs at once with ``scipy.linalg.lstsq`` (SVD), rows from
+``k0 = max(n, n')`` within the window. :class:`NumeratorWindow` keeps the sliding window of
+chapter VI (at least 400, at most 1000 samples).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from equivsys.identify.regressor import as_real_array, positive_int
+
+__all__ = ["estimate_numerator", "NumeratorWindow", "NumeratorFit", "InsufficientExcitation"]
+
+
+class InsufficientExcitation(UserWarning):
+    """The numerator regression is rank deficient: the input did not excite every lag."""
+
+
+@dataclass(frozen=True)
+class NumeratorFit:
+    """Diagnostics of a batch numerator fit.
+
+    Attributes
+    ----------
+    beta : ndarray, shape (n_beta, r, m)
+        Estimated numerator matrices.
+    rank : int
+        Rank of the regression matrix (full rank is ``n_beta * m``).
+    rows : int
+        Number of equations used.
+    residual : ndarray, shape (r,)
+        Sum of squared residuals per output.
+    """
+
+    beta: np.ndarray
+    rank: int
+    rows: int
+    residual: np.ndarray
+
+
+def estimate_numerator(Y, U, alpha, n_beta: int, *, full_output: bool = False):
+    """Batch least-squares numerator given the shared denominator (eq 2.63).
+
+    Parameters
+    ----------
+    Y : array_like, shape (N, r)
+        Output record (1-d for r = 1).
+    U : array_like, shape (N, m)
+        Input record; ``U[k]`` is the control applied at sample k (1-d for m = 1).
+    alpha : array_like, shape (n,)
+        Shared denominator coefficients (thesis sign convention).
+    n_beta : int
+        Numerator order n', 1 <= n_beta <= n.
+    full_output : bool
+        Also return a :class:`NumeratorFit` with rank and residuals.
+
+    Returns
+    -------
+    beta : ndarray, shape (n_beta, r, m)
+        ``beta[i-1, l, j]`` multiplies ``u_j(k-i)`` in output l.
+    fit : NumeratorFit
+        Only when ``full_output`` is true.
+
+    Warns
+    -----
+    InsufficientExcitation
+        When the regression is rank deficient (the minimum-norm solution is returned).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u = np.sign(np.sin(0.3 * np.arange(300))); y = np.zeros(300)
+    >>> for k in range(1, 300): y[k] = 0.9 * y[k-1] + 0.4 * u[k-1]
+    >>> round(float(estimate_numerator(y, u, [0.9], 1)[0, 0, 0]), 10)
+    0.4
+    """
+    Y = as_real_array(Y, "Y")
+    U = as_real_array(U, "U")
+    if Y.ndim == 1:
+        Y = Y[:, None]
+    if U.ndim == 1:
+        U = U[:, None]
+    if Y.ndim != 2 or U.ndim != 2:
+        raise ValueError(f"Y, U: expected 2-d records, got shapes {Y.shape} and {U.shape}")
+    if Y.shape[0] != U.shape[0]:
+        raise ValueError(f"U: expected {Y.shape[0]} rows like Y, got {U.shape[0]}")
+    alpha = as_real_array(alpha, "alpha")
+    if alpha.ndim != 1 or alpha.size < 1:
+        raise ValueError(f"alpha: expected a non-empty 1-d array, got shape {alpha.shape}")
+    n = alpha.size
+    n_beta = positive_int(n_beta, "n_beta", 1, n)
+    N, r = Y.shape
+    m = U.shape[1]
+    k0 = max(n, n_beta)
+    rows = N - k0
+    if rows < n_beta * m:
+        raise ValueError(
+            f"Y: {N} samples give {max(rows, 0)} equations, fewer than the {n_beta * m} unknowns"
+        )
+    Yp = Y[k0:].copy()  # y'(k) = y(k) - sum alpha_i y(k-i)     (2.54)
+    for i in range(1, n + 1):
+        Yp -= alpha[i - 1] * Y[k0 - i: N - i]
+    # regressors, input-major, lag-minor (2.56): column j*n_beta + (i-1) holds u_j(k-i)
+    Phi = np.empty((rows, m * n_beta))
+    for j in range(m):
+        for i in range(1, n_beta + 1):
+            Phi[:, j * n_beta + i - 1] = U[k0 - i: N - i, j]
+    theta, res, rank, _ = scipy.linalg.lstsq(Phi, Yp, lapack_driver="gelsd")
+    if rank < m * n_beta:
+        warnings.warn(
+            f"numerator regression has rank {rank} < {m * n_beta}: insufficient excitation",
+            InsufficientExcitation,
+            stacklevel=2,
+        )
+    beta = theta.reshape(m, n_beta, r).transpose(1, 2, 0).copy()
+    if not full_output:
+        return beta
+    resid = np.sum((Yp - Phi @ theta) ** 2, axis=0)
+    return beta, NumeratorFit(beta=beta, rank=int(rank), rows=rows, residual=resid)
+
+
+class NumeratorWindow:
+    """Sliding record for the batch numerator of chapter VI (spec 01 section 5).
+
+    Keeps the last ``max_samples`` samples (plus the n lags the regression needs) and solves
+    :func:`estimate_numerator` on demand once at least ``min_samples`` are stored.
+
+    Parameters
+    ----------
+    r : int
+        Number of outputs.
+    m : int
+        Number of inputs.
+    history : int
+        Lags needed before the first equation (the model order n).
+    min_samples : int
+        Minimum window length before a solve is allowed (chapter VI: 400, i.e. 20 s at 20 Hz).
+    max_samples : int
+        Maximum window length (chapter VI: 1000, i.e. 50 s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = NumeratorWindow(1, 1, history=1, min_samples=50, max_samples=100)
+    >>> y = 0.0
+    >>> for k in range(120):
+    ...     u = 1.0 if (k // 10) % 2 else -1.0
+    ...     w.append([y], [u]); y = 0.9 * y + 0.4 * u
+    >>> w.ready, round(float(w.estimate([0.9], 1)[0, 0, 0]), 10)
+    (True, 0.4)
+    """
+
+    def __init__(self, r: int, m: int, history: int, min_samples: int = 400,
+                 max_samples: int = 1000):
+        self.r = positive_int(r, "r")
+        self.m = positive_int(m, "m")
+        self.history = positive_int(history, "history")
+        self.min_samples = positive_int(min_samples, "min_samples")
+        self.max_samples = positive_int(max_samples, "max_samples", self.min_samples)
+        cap = self.max_samples + self.history
+        self._Y = np.zeros((cap, self.r))
+        self._U = np.zeros((cap, self.m))
+        self._count = 0
+        self._cap = cap
+
+    @property
+    def length(self) -> int:
+        """Number of equations currently available (stored samples minus the lags)."""
+        return max(0, min(self._count, self._cap) - self.history)
+
+    @property
+    def ready(self) -> bool:
+        """True once at least ``min_samples`` equations are stored."""
+        return self.length >= self.min_samples
+
+    def append(self, y, u) -> None:
+        """Store one sample (measurement y(k), control u(k)).
+
+        Parameters
+        ----------
+        y : array_like, shape (r,)
+            Measurement.
+        u : array_like, shape (m,)
+            Control applied at the same sample.
+        """
+        y = as_real_array(y, "y").reshape(-1)
+        u = as_real_array(u, "u").reshape(-1)
+        if y.shape != (self.r,) or u.shape != (self.m,):
+            raise ValueError(f"y, u: expected shapes ({self.r},), ({self.m},)")
+        i = self._count % self._cap
+        self._Y[i] = y
+        self._U[i] = u
+        self._count += 1
+
+    def reset(self) -> None:
+        """Forget every stored sample (e.g. after a model change)."""
+        self._count = 0
+
+    def records(self) -> tuple[np.ndarray, np.ndarray]:
+        """The stored samples in time order, shapes (L, r) and (L, m)."""
+        L = min(self._count, self._cap)
+        start = self._count - L
+        idx = (np.arange(start, start + L)) % self._cap
+        return self._Y[idx].copy(), self._U[idx].copy()
+
+    def estimate(self, alpha, n_beta: int) -> np.ndarray:
+        """Solve the batch numerator over the stored window.
+
+        Parameters
+        ----------
+        alpha : array_like, shape (n,)
+            Shared denominator, n <= ``history``.
+        n_beta : int
+            Numerator order.
+
+        Returns
+        -------
+        ndarray, shape (n_beta, r, m)
+            The numerator matrices.
+        """
+        if not self.ready:
+            raise ValueError(
+                f"min_samples: only {self.length} samples stored, need {self.min_samples}"
+            )
+        alpha = as_real_array(alpha, "alpha")
+        if alpha.size > self.history:
+            raise ValueError(f"alpha: order {alpha.size} exceeds the window's history "
+                             f"{self.history}")
+        Y, U = self.records()
+        return estimate_numerator(Y, U, alpha, n_beta)
