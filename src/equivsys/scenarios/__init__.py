@@ -14,3 +14,7 @@ from equivsys.scenarios.loader import (
 )
 
 __all__ = ["Scenario", "ScenarioError", "builtin_scenarios", "load_scenario", "validate"]
+
+from equivsys.scenarios.runner import Result, run_scenario  # noqa: E402
+
+__all__ += ["Result", "run_scenario"]
