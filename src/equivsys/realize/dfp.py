@@ -1,0 +1,396 @@
+"""Davidon-Fletcher-Powell search with difference gradients, and the sine transformation.
+
+Implements spec 02 section 2 (thesis IV-B, refs 56-58):
+
+* :class:`SineTransform` -- ``p = (U-L)/2 sin(pi z/2) + (U+L)/2`` (eq 4.26), its inverse
+  (eq 4.27) and the derivatives ``dp/dz`` (eq 4.40) and ``d2p/dz2``.
+* :class:`CountedFunction` -- counts cost evaluations: the thesis's "function calls" (each
+  finite-difference point and each line-search point counts as one).
+* :func:`difference_gradient` -- forward or central differences.
+* :func:`line_minimize` -- bracketing plus Brent's parabolic/golden-section search (DFP needs a
+  near-exact line search, spec 02 section 2).
+* :func:`dfp_minimize` -- the variable-metric iteration with the DFP inverse-Hessian update,
+  written out here because it is the algorithm under study (a stand-in for Stewart's adaptation
+  of DFP, refs 56/57, which the thesis ran from a Langley library).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "SineTransform",
+    "CountedFunction",
+    "difference_gradient",
+    "line_minimize",
+    "DfpResult",
+    "dfp_minimize",
+]
+
+_GOLD = 0.3819660112501051  # (3 - sqrt 5) / 2
+
+
+class SineTransform:
+    """Bounded parameters ``p`` from unconstrained variables ``z`` (eqs 4.26, 4.27, 4.40).
+
+    Parameters
+    ----------
+    lower, upper : array_like or float
+        Bounds ``L_i < U_i`` of each parameter (broadcast against the parameter vector).
+
+    Examples
+    --------
+    >>> t = SineTransform(-10.0, 10.0)
+    >>> float(t.to_p(1.0)), float(t.to_z(5.0).round(6)), float(t.dp_dz(0.0).round(6))
+    (10.0, 0.333333, 15.707963)
+    """
+
+    def __init__(self, lower, upper):
+        lo = np.asarray(lower, dtype=float)
+        hi = np.asarray(upper, dtype=float)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            raise ValueError("bounds: lower and upper must be finite")
+        if np.any(hi <= lo):
+            raise ValueError("bounds: every upper bound must exceed its lower bound")
+        self.half = (hi - lo) / 2.0
+        self.mid = (hi + lo) / 2.0
+
+    def to_p(self, z) -> np.ndarray:
+        """Parameters from variables, eq 4.26."""
+        return self.half * np.sin(np.pi / 2.0 * np.asarray(z, float)) + self.mid
+
+    def to_z(self, p) -> np.ndarray:
+        """Variables in [-1, 1] from parameters (clipped into the bounds), eq 4.27."""
+        u = (np.asarray(p, float) - self.mid) / self.half
+        return 2.0 / np.pi * np.arcsin(np.clip(u, -1.0, 1.0))
+
+    def dp_dz(self, z) -> np.ndarray:
+        """First derivative, eq 4.40."""
+        return self.half * (np.pi / 2.0) * np.cos(np.pi / 2.0 * np.asarray(z, float))
+
+    def d2p_dz2(self, z) -> np.ndarray:
+        """Second derivative (the term eq 4.39 omits)."""
+        return -self.half * (np.pi / 2.0) ** 2 * np.sin(np.pi / 2.0 * np.asarray(z, float))
+
+
+class CountedFunction:
+    """Wrap a scalar cost and count its evaluations (the thesis's "function calls").
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(z) -> float`` for ``z`` of shape (p,).
+
+    Examples
+    --------
+    >>> f = CountedFunction(lambda z: float(z @ z))
+    >>> f(np.ones(2)), f.calls
+    (2.0, 1)
+    """
+
+    def __init__(self, fun: Callable[[np.ndarray], float]):
+        self.fun = fun
+        self.calls = 0
+
+    def __call__(self, z) -> float:
+        self.calls += 1
+        val = float(self.fun(np.asarray(z, float)))
+        return val if np.isfinite(val) else np.inf
+
+
+def difference_gradient(f: Callable, z, f0: float | None = None, *,
+                        scheme: str = "central", step: float | None = None) -> np.ndarray:
+    """Finite-difference gradient of ``f`` at ``z``.
+
+    Parameters
+    ----------
+    f : callable
+        Scalar cost ``f(z)``.
+    z : array_like, shape (p,)
+        Point.
+    f0 : float, optional
+        ``f(z)``, reused by the forward scheme.
+    scheme : {"central", "forward"}
+        Difference scheme: 2p evaluations (error O(h^2)) or p evaluations (O(h)).
+    step : float, optional
+        Relative step; default ``eps^(1/3)`` (central) or ``sqrt(eps)`` (forward).
+
+    Returns
+    -------
+    ndarray, shape (p,)
+        Gradient estimate.
+
+    Examples
+    --------
+    >>> difference_gradient(lambda z: float(z @ z), np.array([1.0, -2.0])).round(6).tolist()
+    [2.0, -4.0]
+    """
+    z = np.asarray(z, float)
+    eps = np.finfo(float).eps
+    if scheme not in ("central", "forward"):
+        raise ValueError(f"scheme: expected 'central' or 'forward', got {scheme!r}")
+    rel = step if step is not None else (eps ** (1 / 3) if scheme == "central" else np.sqrt(eps))
+    g = np.empty_like(z)
+    if scheme == "forward" and f0 is None:
+        f0 = f(z)
+    for i in range(z.size):
+        h = rel * max(1.0, abs(z[i]))
+        zp = z.copy()
+        zp[i] += h
+        if scheme == "central":
+            zm = z.copy()
+            zm[i] -= h
+            g[i] = (f(zp) - f(zm)) / (2 * h)
+        else:
+            g[i] = (f(zp) - f0) / h
+    return g
+
+
+def line_minimize(phi: Callable[[float], float], f0: float, t0: float = 1.0, *,
+                  rtol: float = 1e-6, max_evals: int = 60,
+                  t_max: float = np.inf) -> tuple[float, float]:
+    """Minimize ``phi(t)`` for ``t > 0`` by bracketing and Brent's method.
+
+    Parameters
+    ----------
+    phi : callable
+        ``phi(t) = f(z + t d)`` along a descent direction ``d``.
+    f0 : float
+        ``phi(0)``.
+    t0 : float
+        First trial step (1 is the quasi-Newton step).
+    rtol : float
+        Relative tolerance on ``t``.
+    max_evals : int
+        Budget of evaluations of ``phi``.
+    t_max : float
+        Largest step the bracketing may try.
+
+    Returns
+    -------
+    t : float
+        Step with the lowest value found (0 if no decrease was found).
+    ft : float
+        ``phi(t)``.
+
+    Examples
+    --------
+    >>> t, ft = line_minimize(lambda t: (t - 0.3) ** 2, 0.09)
+    >>> round(t, 6), ft < 1e-12
+    (0.3, True)
+    """
+    evals = 0
+
+    def ev(t):
+        nonlocal evals
+        evals += 1
+        return phi(t)
+
+    # bracket: a < b < c with phi(b) <= phi(a), phi(b) <= phi(c)
+    a, fa = 0.0, f0
+    t0 = min(t0, t_max)
+    b, fb = t0, ev(t0)
+    while fb > fa and evals < max_evals // 2:
+        b *= 0.2
+        fb = ev(b)
+        if b < 1e-16:
+            break
+    if fb > fa:
+        return 0.0, f0
+    c = min(b * 2.618, max(t_max, b * 1.001))
+    fc = ev(c)
+    while fc < fb and evals < max_evals // 2 and c < t_max:
+        a, fa, b, fb = b, fb, c, fc
+        c = min(b + 1.618 * (b - a), t_max)
+        fc = ev(c)
+    if fc < fb:  # stopped at the step limit while still decreasing
+        return c, fc
+    # Brent's minimization on [a, c] starting from the best point b
+    x = w = v = b
+    fx = fw = fv = fb
+    lo, hi = a, c
+    d = e = 0.0
+    while evals < max_evals:
+        mid = 0.5 * (lo + hi)
+        tol1 = rtol * abs(x) + 1e-20
+        if abs(x - mid) <= 2 * tol1 - 0.5 * (hi - lo):
+            break
+        use_golden = True
+        if abs(e) > tol1:
+            r = (x - w) * (fx - fv)
+            q = (x - v) * (fx - fw)
+            p = (x - v) * q - (x - w) * r
+            q = 2.0 * (q - r)
+            if q > 0:
+                p = -p
+            q = abs(q)
+            if abs(p) < abs(0.5 * q * e) and q * (lo - x) < p < q * (hi - x):
+                e, d = d, p / q
+                use_golden = False
+                u = x + d
+                if u - lo < 2 * tol1 or hi - u < 2 * tol1:
+                    d = tol1 if mid >= x else -tol1
+        if use_golden:
+            e = (hi - x) if x < mid else (lo - x)
+            d = _GOLD * e
+        u = x + (d if abs(d) >= tol1 else (tol1 if d > 0 else -tol1))
+        fu = ev(u)
+        if fu <= fx:
+            if u < x:
+                hi = x
+            else:
+                lo = x
+            v, fv, w, fw, x, fx = w, fw, x, fx, u, fu
+        else:
+            if u < x:
+                lo = u
+            else:
+                hi = u
+            if fu <= fw or w == x:
+                v, fv, w, fw = w, fw, u, fu
+            elif fu <= fv or v in (x, w):
+                v, fv = u, fu
+    return x, fx
+
+
+@dataclass(frozen=True)
+class DfpResult:
+    """Outcome of :func:`dfp_minimize`.
+
+    Parameters
+    ----------
+    z : ndarray, shape (p,)
+        Best point found.
+    fun : float
+        Cost at ``z``.
+    calls : int
+        Cost evaluations, including difference-gradient and line-search points.
+    iterations : int
+        Quasi-Newton iterations.
+    converged : bool
+        True when a convergence test (not the budget) stopped the search.
+    message : str
+        Which test stopped it.
+
+    Examples
+    --------
+    >>> dfp_minimize(lambda z: float(z @ z), np.ones(3)).fun < 1e-16
+    True
+    """
+
+    z: np.ndarray
+    fun: float
+    calls: int
+    iterations: int
+    converged: bool
+    message: str
+
+
+def dfp_minimize(fun: Callable, z0, *, ftol: float = 1e-11, gtol: float = 1e-12,
+                 xtol: float = 1e-10, f_target: float = 0.0, max_calls: int = 2000,
+                 scheme: str = "central", line_rtol: float = 1e-6,
+                 max_step: float = 0.5) -> DfpResult:
+    """Davidon-Fletcher-Powell variable-metric minimization with difference gradients.
+
+    Iteration: ``d = -S g``, exact line search ``t* = argmin f(z + t d)``, ``s = t* d``,
+    ``y = g_new - g`` and the DFP update ``S += s s'/(s'y) - S y y' S/(y' S y)``; ``S`` is
+    reset to the identity when ``s'y <= 0`` or ``d`` is not a descent direction.
+
+    Parameters
+    ----------
+    fun : callable
+        Scalar cost ``fun(z)``, ``z`` of shape (p,).
+    z0 : array_like, shape (p,)
+        Start.
+    ftol : float
+        Stop when an iteration lowers the cost by less than ``ftol * (f + 1e-300)``
+        (twice in a row).
+    gtol : float
+        Stop when ``max|g| <= gtol``.
+    xtol : float
+        Stop when a step is shorter than ``xtol * (1 + |z|)`` (twice in a row).
+    f_target : float
+        Stop as soon as the cost is at or below this value.
+    max_calls : int
+        Budget of cost evaluations.
+    scheme : {"central", "forward"}
+        Difference-gradient scheme (:func:`difference_gradient`).
+    line_rtol : float
+        Relative tolerance of the line search.
+    max_step : float
+        Longest step (Euclidean, in ``z`` units) a line search may take; the sine transform
+        is periodic with period 4, so the useful range of each variable is -1..1.
+
+    Returns
+    -------
+    DfpResult
+        Best point, cost, evaluation count, iterations, convergence flag and message.
+
+    Examples
+    --------
+    >>> rosen = lambda z: float(100 * (z[1] - z[0] ** 2) ** 2 + (1 - z[0]) ** 2)
+    >>> res = dfp_minimize(rosen, [-1.2, 1.0])
+    >>> np.allclose(res.z, [1.0, 1.0], atol=1e-5), res.converged
+    (True, True)
+    """
+    f = CountedFunction(fun)
+    z = np.array(z0, dtype=float)
+    if z.ndim != 1 or z.size < 1:
+        raise ValueError(f"z0: expected shape (p,), got {z.shape}")
+    p = z.size
+    fz = f(z)
+    grad = lambda x, fx: difference_gradient(f, x, fx, scheme=scheme)  # noqa: E731
+    g = grad(z, fz)
+    S = np.eye(p)
+    fresh = True  # S is the identity: scale it at the next update
+    it, small = 0, 0
+    message, converged = "budget exhausted", False
+    while f.calls < max_calls:
+        if fz <= f_target:
+            message, converged = "cost at target", True
+            break
+        if np.max(np.abs(g)) <= gtol:
+            message, converged = "gradient below gtol", True
+            break
+        d = -S @ g
+        if g @ d >= 0:
+            S, fresh = np.eye(p), True
+            d = -g
+        budget = max(5, min(60, max_calls - f.calls))
+        t_max = max_step / max(np.linalg.norm(d), 1e-300)
+        t, ft = line_minimize(lambda t, d=d, z=z: f(z + t * d), fz, 1.0, rtol=line_rtol,
+                              max_evals=budget, t_max=t_max)
+        if t == 0.0:
+            if fresh:
+                message, converged = "no descent along the gradient", True
+                break
+            S, fresh = np.eye(p), True
+            continue
+        s = t * d
+        z_new = z + s
+        g_new = grad(z_new, ft)
+        y = g_new - g
+        sy = s @ y
+        Sy = S @ y
+        ySy = y @ Sy
+        if sy > 1e-300 and ySy > 1e-300:
+            if fresh:  # scale the first metric to the observed curvature (Shanno-Phua)
+                S = S * (sy / (y @ y))
+                Sy = S @ y
+                ySy = y @ Sy
+                fresh = False
+            S = S + np.outer(s, s) / sy - np.outer(Sy, Sy) / ySy
+        else:
+            S, fresh = np.eye(p), True
+        it += 1
+        tiny = np.linalg.norm(s) <= xtol * (1.0 + np.linalg.norm(z))
+        small = small + 1 if (fz - ft <= ftol * (abs(fz) + 1e-300) or tiny) else 0
+        z, fz, g = z_new, ft, g_new
+        if small >= 2:
+            message, converged = "decrease below ftol or step below xtol", True
+            break
+    return DfpResult(z=z, fun=fz, calls=f.calls, iterations=it, converged=converged,
+                     message=message)

@@ -1,0 +1,263 @@
+"""Partitioned Newton realization with analytical derivatives (spec 02 section 4; thesis IV-D).
+
+The thesis had ``J_p`` and ``J_pp`` of the partitioned cost only for n = r = m = 2 (from
+MACSYMA, eqs 4.33-4.37). Here they are derived for any (n, r, m). Free parameters are the
+elements ``p_a = H[1 + i, j]`` of ``H_L`` (``H_U = ones``); ``G = H C_n`` (r x n) and
+``B = G^+ M_n`` (eq 4.30, 4.34). With ``E_a`` the unit matrix at ``(1 + i, j)``, ``dG_a = E_a C_n``
+and ``d2G = 0``:
+
+* ``r <= n`` (G of full row rank): ``S = G G'``, ``Y = S^-1 M_n``, ``B = G' Y``;
+  ``dS_a = dG_a G' + G dG_a'``, ``dY_a = -S^-1 dS_a Y``, ``dB_a = dG_a' Y + G' dY_a``;
+  ``d2S_ab = dG_a dG_b' + dG_b dG_a'``,
+  ``d2Y_ab = -S^-1 (d2S_ab Y + dS_a dY_b + dS_b dY_a)``,
+  ``d2B_ab = dG_a' dY_b + dG_b' dY_a + G' d2Y_ab``.
+* ``r > n`` (full column rank): ``S = G' G``, ``S B = G' M_n``;
+  ``dB_a = S^-1 (dG_a' M_n - dS_a B)``, ``d2B_ab = -S^-1 (d2S_ab B + dS_a dB_b + dS_b dB_a)``
+  with ``dS_a = dG_a' G + G' dG_a``, ``d2S_ab = dG_a' dG_b + dG_b' dG_a``.
+
+Residuals ``rho_k = (M_k - H C_k B) / M~_k`` (eq 4.25), ``J = sum rho^2`` (eq 4.33):
+``J_p = 2 sum rho drho``, ``J_pp = 2 sum (drho_a drho_b + rho d2rho_ab)`` with
+``drho_a = -(E_a C_k B + H C_k dB_a) / M~`` and
+``d2rho_ab = -(E_a C_k dB_b + E_b C_k dB_a + H C_k d2B_ab) / M~``.
+
+Transformed to the sine variables (eqs 4.38-4.40): ``J_z = J_p p'``,
+``J_zz = J_pp p' p'^T (+ diag(J_p p''))`` -- eq 4.39 omits the bracketed term, which vanishes at
+a stationary point; both forms are offered. The Newton step (eq 4.32, with the minimizing minus
+sign) is safeguarded by a Levenberg shift when ``J_zz`` is not positive definite and by step
+halving when J increases (implementation choice, spec 02 section 4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from equivsys.realize.faddeeva import residual_weights, resolvent_numerators
+from equivsys.realize.linear import validate_polynomial
+from equivsys.realize.nonlinear import (
+    NonlinearSolution,
+    b_from_h,
+    make_transform,
+    start_point,
+)
+
+__all__ = ["partitioned_derivatives", "partitioned_newton"]
+
+
+def partitioned_derivatives(h_lower, C, M, *, order: int = 2):
+    """Partitioned cost J and its exact derivatives with respect to the elements of ``H_L``.
+
+    Parameters
+    ----------
+    h_lower : array_like, shape ((r-1) n,) or (r-1, n)
+        Free elements of H (rows 2..r), row-major.
+    C : array_like, shape (n, n, n)
+        Resolvent numerators (:func:`equivsys.realize.faddeeva.resolvent_numerators`).
+    M : array_like, shape (n, r, m)
+        Numerator matrices.
+    order : {0, 1, 2}
+        Highest derivative returned.
+
+    Returns
+    -------
+    J : float
+        Cost of eq 4.33 (all k; the k = n term vanishes when r <= n).
+    J_p : ndarray, shape (P,)
+        Gradient, ``P = (r-1) n`` (only for ``order >= 1``).
+    J_pp : ndarray, shape (P, P)
+        Hessian (only for ``order == 2``).
+
+    Examples
+    --------
+    >>> C = resolvent_numerators([5.0, 6.0])
+    >>> M = np.array([[[1, 1], [0, 1]], [[6, 3], [4, 3]]], float)
+    >>> J, g, Hs = partitioned_derivatives([4.0, 0.0], C, M)
+    >>> bool(J < 1e-25), bool(np.abs(g).max() < 1e-12)
+    (True, True)
+    """
+    C = np.asarray(C, float)
+    M = np.asarray(M, float)
+    n, r, m = M.shape
+    P = (r - 1) * n
+    H = np.ones((r, n))
+    H[1:] = np.asarray(h_lower, float).reshape(r - 1, n)
+    W = residual_weights(M)
+    Cn = C[-1]
+    G = H @ Cn
+    dH = np.zeros((P, r, n))
+    for a in range(P):
+        dH[a, 1 + a // n, a % n] = 1.0
+    dG = dH @ Cn  # (P, r, n)
+    full_row = r <= n
+    if full_row:
+        S = G @ G.T
+        Y = np.linalg.solve(S, M[-1])
+        B = G.T @ Y
+    else:
+        S = G.T @ G
+        B = np.linalg.solve(S, G.T @ M[-1])
+    HC = np.einsum("rn,knp->krp", H, C)  # (n, r, n): H C_k
+    rho = (M - HC @ B) / W
+    J = float(np.sum(rho * rho))
+    if order == 0:
+        return J
+    dGt = dG.transpose(0, 2, 1)  # (P, n, r)
+    if full_row:
+        dS = dG @ G.T
+        dS = dS + dS.transpose(0, 2, 1)
+        dY = -np.linalg.solve(S, dS @ Y)  # (P, r, m)
+        dB = dGt @ Y + G.T @ dY
+    else:
+        dS = dGt @ G
+        dS = dS + dS.transpose(0, 2, 1)
+        dB = np.linalg.solve(S, dGt @ M[-1] - dS @ B)
+    dHC = np.einsum("arn,knp->akrp", dH, C)  # E_a C_k
+    dfit = dHC @ B + np.einsum("krp,apm->akrm", HC, dB)
+    drho = -dfit / W
+    J_p = 2.0 * np.einsum("krm,akrm->a", rho, drho)
+    if order == 1:
+        return J, J_p
+    if full_row:
+        d2S = np.einsum("arn,bsn->abrs", dG, dG)
+        d2S = d2S + d2S.transpose(1, 0, 2, 3)
+        rhs = d2S @ Y + np.einsum("ars,bsm->abrm", dS, dY)
+        rhs = rhs + rhs.transpose(1, 0, 2, 3)
+        rhs = rhs - d2S @ Y  # the d2S term appears once
+        d2Y = -np.linalg.solve(S, rhs.reshape(P * P, r, m)).reshape(P, P, r, m)
+        cross = np.einsum("anr,brm->abnm", dGt, dY)
+        d2B = cross + cross.transpose(1, 0, 2, 3) + G.T @ d2Y
+    else:
+        d2S = np.einsum("anr,brp->abnp", dGt, dG)
+        d2S = d2S + d2S.transpose(1, 0, 2, 3)
+        cross = np.einsum("anp,bpm->abnm", dS, dB)
+        rhs = d2S @ B + cross + cross.transpose(1, 0, 2, 3)
+        d2B = -np.linalg.solve(S, rhs.reshape(P * P, n, m)).reshape(P, P, n, m)
+    t = np.einsum("akrp,bpm->abkrm", dHC, dB)
+    d2fit = t + t.transpose(1, 0, 2, 3, 4) + np.einsum("krp,abpm->abkrm", HC, d2B)
+    J_pp = 2.0 * (np.einsum("akrm,bkrm->ab", drho, drho)
+                  - np.einsum("krm,abkrm->ab", rho, d2fit / W))
+    return J, J_p, J_pp
+
+
+def _newton_step(g, Hs):
+    """Solve ``(Hs + mu I) dz = -g`` with the smallest Levenberg shift mu >= 0 that works."""
+    scale = max(1e-300, float(np.max(np.abs(np.diag(Hs)))))
+    mu = 0.0
+    eye = np.eye(g.size)
+    for _ in range(60):
+        try:
+            L = np.linalg.cholesky(Hs + mu * eye)
+            return -np.linalg.solve(L.T, np.linalg.solve(L, g)), mu
+        except np.linalg.LinAlgError:
+            mu = max(mu * 10.0, 1e-10 * scale)
+    return -g / scale, mu
+
+
+def partitioned_newton(a, M, *, bounds=(-10.0, 10.0), start: str = "linear", h0=None,
+                       seed=0, hessian: str = "full", max_calls: int = 200,
+                       ftol: float = 1e-12, xtol: float = 1e-12,
+                       gtol: float = 0.0) -> NonlinearSolution:
+    """Newton's method on the partitioned cost with exact derivatives (eqs 4.32-4.40).
+
+    Parameters
+    ----------
+    a : array_like, shape (n,)
+        Monic denominator coefficients a_1..a_n.
+    M : array_like, shape (n, r, m)
+        Numerator matrices.
+    bounds : (float or array_like, float or array_like)
+        ``(L, U)`` of the sine transformation (eq 4.26) of each element of ``H_L``.
+    start : {"linear", "random"}
+        Start from the partitioned-linear ``H_L`` (one extra function call) or uniformly in the
+        bounds (drawn with ``seed``).
+    h0 : array_like, shape (r-1, n), optional
+        Explicit start (IV-F: ``[[1, 0.25]]``).
+    seed : int or numpy.random.Generator
+        Seed for ``start="random"``.
+    hessian : {"full", "seed"}
+        ``"full"`` includes ``diag(J_p d2p/dz2)``; ``"seed"`` is eq 4.39 as printed.
+    max_calls : int
+        Budget of evaluations (one evaluation = cost + analytic gradient + Hessian).
+    ftol : float
+        Stop when an accepted step lowers J by less than ``ftol * J``.
+    xtol : float
+        Stop when an accepted step is shorter than ``xtol * (1 + |z|)``.
+    gtol : float
+        Stop when ``max|J_z| <= gtol``.
+
+    Returns
+    -------
+    NonlinearSolution
+        ``B``, ``H`` (first row ones), J, evaluations and iterations.
+
+    Examples
+    --------
+    >>> M = [[[1.11, 1.02], [0.10, 0.90]], [[6.19, 3.25], [4.11, 3.12]]]
+    >>> sol = partitioned_newton([5.03, 6.62], M, h0=[[1.0, 0.25]])
+    >>> f"{sol.residual:.3e}"
+    '4.442e-06'
+    """
+    a, M = validate_polynomial(a, M)
+    if hessian not in ("full", "seed"):
+        raise ValueError(f"hessian: expected 'full' or 'seed', got {hessian!r}")
+    if not (isinstance(max_calls, int | np.integer) and max_calls >= 1):
+        raise ValueError(f"max_calls: expected an integer >= 1, got {max_calls!r}")
+    n, r, m = M.shape
+    C = resolvent_numerators(a)
+    P = (r - 1) * n
+    rng = np.random.default_rng(seed)
+    _, HL0, extra = start_point(a, M, kind="H", start=start, h0=h0, b0=None, rng=rng)
+
+    def finish(hl, J, calls, iters, converged, message):
+        H = np.ones((r, n))
+        H[1:] = np.asarray(hl).reshape(r - 1, n)
+        return NonlinearSolution(B=b_from_h(H, C, M), H=H, residual=float(J),
+                                 function_calls=calls + extra, iterations=iters, restarts=0,
+                                 converged=converged, message=message, fixed="ones")
+
+    if P == 0:
+        return finish(np.zeros(0), partitioned_derivatives(np.zeros(0), C, M, order=0), 1, 0,
+                      True, "no free parameters")
+    T = make_transform(bounds, P)
+    if HL0 is None:
+        HL0 = rng.uniform(T.mid - T.half, T.mid + T.half).reshape(r - 1, n)
+    z = T.to_z(HL0.ravel())
+
+    def evaluate(zv):
+        J, Jp, Jpp = partitioned_derivatives(T.to_p(zv), C, M)
+        dp = T.dp_dz(zv)
+        Jz = Jp * dp
+        Jzz = Jpp * np.outer(dp, dp)
+        if hessian == "full":
+            Jzz = Jzz + np.diag(Jp * T.d2p_dz2(zv))
+        return J, Jz, Jzz
+
+    J, g, Hs = evaluate(z)
+    calls, iters = 1, 0
+    message, converged = "budget exhausted", False
+    while calls < max_calls:
+        if np.max(np.abs(g)) <= gtol or J == 0.0:
+            message, converged = "gradient below gtol", True
+            break
+        dz, _ = _newton_step(g, Hs)
+        if np.linalg.norm(dz) > 1.0:  # the sine transform has period 4: keep steps local
+            dz = dz / np.linalg.norm(dz)
+        lam, accepted = 1.0, False
+        while calls < max_calls and lam > 1e-12:
+            zt = z + lam * dz
+            Jt, gt, Ht = evaluate(zt)
+            calls += 1
+            if Jt <= J:
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            message, converged = "no decrease along the Newton direction", True
+            break
+        iters += 1
+        step = np.linalg.norm(zt - z)
+        dec = J - Jt
+        z, J, g, Hs = zt, Jt, gt, Ht
+        if dec <= ftol * J or step <= xtol * (1.0 + np.linalg.norm(z)):
+            message, converged = "decrease below ftol or step below xtol", True
+            break
+    return finish(T.to_p(z), J, calls, iters, converged, message)
