@@ -162,4 +162,20 @@ SCHEMA: dict[str, Key | Table] = {
         doc="how the run is scored",
     ),
     "reference": Key("table", doc="the thesis's published values, for side-by-side tables"),
+    "design": Table(
+        {
+            "rho_filter": Key(
+                "float", required=True, positive=True, doc="Kalman process-noise weight rho_K"
+            ),
+            "rho_regulator": Key(
+                "float", required=True, positive=True, doc="regulator output weight rho_C"
+            ),
+            "Q": Key("matrix", doc="state weight (n, n), replaces rho_C H'H"),
+            "Qu": Key("array", doc="input weight: a number (times I) or an (m, m) matrix"),
+            "setpoint": Key(
+                "str", choices=("pinv", "constrained"), doc="set-point generalization for r > m"
+            ),
+        },
+        doc="compensator design weights (spec 02 section 7, equivsys.design)",
+    ),
 }
