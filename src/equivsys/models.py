@@ -45,7 +45,8 @@ def _finite_array(value, name: str, ndim: int | None = None, dtype=float) -> np.
     try:
         arr = np.array(value, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected a real numeric array, got {type(value).__name__}") from exc
+        got = type(value).__name__
+        raise TypeError(f"{name}: expected a real numeric array, got {got}") from exc
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name}: expected a {ndim}-d array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -220,10 +221,20 @@ class ArmaModel:
         return np.concatenate((self._alpha, self._beta.ravel()))
 
     def to_state_space(self, method: str = "partitioned-linear", **options) -> StateSpace:
-        """Minimal order-n state-space realization (chapter IV), via :func:`equivsys.realize.realize`.
+        """Minimal order-n state-space realization (chapter IV) via ``equivsys.realize.realize``.
 
-        Returns a discrete :class:`StateSpace` with the model's ``dt`` (continuous when the
-        model is in the s domain).
+        Parameters
+        ----------
+        method : str
+            Realization algorithm (see :func:`equivsys.realize.realize`).
+        **options
+            Passed to the algorithm.
+
+        Returns
+        -------
+        StateSpace
+            Discrete with the model's ``dt`` (1 when unset), or continuous for an s-domain
+            model.
         """
         from equivsys.realize import realize  # lazy: models must not import realize
 

@@ -7,9 +7,7 @@ errors. Later issues extend the schema by adding tables or keys here, never by r
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Any
 
 __all__ = ["Key", "Table", "SCHEMA", "MAX_STATES", "MAX_SAMPLES"]
 

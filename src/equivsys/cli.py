@@ -1,0 +1,120 @@
+"""Command line: ``equivsys list | run | reproduce`` (also ``python -m equivsys``)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+__all__ = ["main"]
+
+#: reproduction target -> (module, function); each function takes the output folder and
+#: returns the Markdown text it wrote.
+REPRODUCTIONS = {
+    "table-3.2": ("equivsys.report.tables", "table_3_2"),
+    "table-4.1": ("equivsys.report.realization_tables", "table_4_1"),
+    "table-4.2": ("equivsys.report.realization_tables", "table_4_2"),
+}
+
+
+def _available(target: str) -> bool:
+    mod, _ = REPRODUCTIONS[target]
+    try:
+        importlib.import_module(mod)
+    except ImportError:
+        return False
+    return True
+
+
+def _cmd_list(args) -> int:
+    from equivsys.scenarios import builtin_scenarios, load_scenario
+
+    print("scenarios:")
+    for name in builtin_scenarios():
+        sc = load_scenario(name)
+        print(f"  {name:32s} {sc.data.get('description', '')}")
+    print("reproductions:")
+    for target in REPRODUCTIONS:
+        print(f"  {target}{'' if _available(target) else '  (not available in this version)'}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from equivsys.report.run_output import write_run
+    from equivsys.scenarios import ScenarioError, load_scenario, run_scenario
+
+    try:
+        sc = load_scenario(args.scenario)
+        res = run_scenario(sc, seed=args.seed)
+    except ScenarioError as exc:
+        print(f"equivsys: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path("results") / sc.name
+    write_run(res, out)
+    for k, v in res.metrics.items():
+        print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    print(f"wrote {out}")
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    targets = list(REPRODUCTIONS) if args.target == "all" else [args.target]
+    out = Path(args.out)
+    status = 0
+    for target in targets:
+        if not _available(target):
+            print(f"equivsys: {target}: not available in this version", file=sys.stderr)
+            status = 2 if args.target != "all" else status
+            continue
+        mod, fn = REPRODUCTIONS[target]
+        text = getattr(importlib.import_module(mod), fn)(out)
+        print(text)
+    print(f"wrote {out}")
+    return status
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``equivsys`` command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Parser with the ``list``, ``run`` and ``reproduce`` sub-commands.
+    """
+    p = argparse.ArgumentParser(prog="equivsys",
+                                description="On-line equivalent system identification")
+    sub = p.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="built-in scenarios and reproductions").set_defaults(
+        func=_cmd_list)
+    run = sub.add_parser("run", help="run a scenario (built-in name or FILE.toml)")
+    run.add_argument("scenario")
+    run.add_argument("--out", help="output folder (default results/NAME)")
+    run.add_argument("--seed", type=int, help="override the scenario's seed")
+    run.set_defaults(func=_cmd_run)
+    rep = sub.add_parser("reproduce", help="reproduce the thesis's tables side by side")
+    rep.add_argument("target", nargs="?", default="all", choices=[*REPRODUCTIONS, "all"])
+    rep.add_argument("--out", default="results", help="output folder (default results)")
+    rep.set_defaults(func=_cmd_reproduce)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``equivsys`` command.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

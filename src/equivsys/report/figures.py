@@ -1,0 +1,85 @@
+"""Matplotlib figures of identification runs (figures III-1 to III-4, III-17 to III-21 style)."""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["identification_figures"]
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def identification_figures(result) -> dict[str, bytes]:
+    """PNG figures of an identification run, keyed by name.
+
+    ``signals`` (output and input, figs III-1/III-17/III-18 style) and ``parameters`` (each
+    estimate against its exact ZOH value, figs III-2..III-4 / III-20, III-21 style).
+
+    Parameters
+    ----------
+    result : Result
+        From :func:`~equivsys.scenarios.run_scenario`.
+
+    Returns
+    -------
+    dict of str to bytes
+        Figure name to PNG content.
+    """
+    name = result.scenario.name if result.scenario else "run"
+    figs = {}
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    axes[0].plot(result.t, result.y, lw=1)
+    if result.history is not None:
+        axes[0].plot(result.t, result.history.y_pred, lw=0.8, ls="--")
+        axes[0].legend(["y (measured)", "y^ (one-step prediction)"], fontsize=8)
+    axes[0].set_ylabel("output y")
+    axes[1].step(result.t, result.u, where="post", lw=1)
+    axes[1].set_ylabel("input u")
+    axes[1].set_xlabel("time, s")
+    axes[0].set_title(f"{name}: output and input")
+    figs["signals"] = _png(fig)
+
+    h = result.history
+    if h is None:
+        return figs
+    inc = result.truth_increment
+    true_alpha = inc if inc is not None else result.truth.alpha
+    alpha_label = "alpha_f" if inc is not None else "alpha"
+    n_a = h.alpha.shape[1]
+    beta_flat = h.beta.reshape(h.beta.shape[0], -1)
+    true_beta = result.truth.beta.ravel() if result.truth.beta.shape == h.beta.shape[1:] else None
+    n_plots = n_a + beta_flat.shape[1]
+    cols = min(n_plots, 3)
+    rows = int(np.ceil(n_plots / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), squeeze=False)
+    panels = [(f"{alpha_label}_{i + 1}", h.alpha[:, i], true_alpha[i]) for i in range(n_a)]
+    panels += [(f"beta_{i + 1}", beta_flat[:, i], None if true_beta is None else true_beta[i])
+               for i in range(beta_flat.shape[1])]
+    ref = (result.scenario.data.get("reference", {}) if result.scenario else {})
+    for ax, (label, traj, truth) in zip(axes.ravel(), panels, strict=False):
+        ax.plot(result.t, traj, lw=1, label="equivsys")
+        if truth is not None:
+            ax.axhline(truth, color="k", ls=":", lw=1, label="theory (exact ZOH)")
+        key = f"thesis_{label.split('_')[0]}"
+        if n_a == 1 and key in ref and isinstance(ref[key], int | float):
+            ax.plot(result.t[-1], ref[key], "rx", label="thesis (Table 3.2)")
+        ax.set_title(label, fontsize=9)
+        ax.tick_params(labelsize=8)
+    for ax in axes.ravel()[n_plots:]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"{name}: parameter estimates", fontsize=10)
+    fig.tight_layout()
+    figs["parameters"] = _png(fig)
+    return figs

@@ -1,0 +1,136 @@
+"""Write a scenario run to its output folder (DESIGN.md "A run writes"), atomically.
+
+``summary.json`` (metrics, events, versions, seed, the scenario as run), ``timeseries.csv``
+(t, outputs, inputs, predictions, errors), ``parameters.csv`` (long format: t, name, value)
+and one PNG per figure.
+"""
+
+from __future__ import annotations
+
+import io
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from equivsys.report.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+
+__all__ = ["write_run", "versions", "parameter_names"]
+
+
+def versions() -> dict[str, str]:
+    """Versions of equivsys, Python and the numerical stack (for ``summary.json``).
+
+    Returns
+    -------
+    dict
+        Package name to version string.
+
+    Examples
+    --------
+    >>> "equivsys" in versions()
+    True
+    """
+    import matplotlib
+    import numba
+    import scipy
+
+    import equivsys
+
+    return {"equivsys": equivsys.__version__, "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+            "matplotlib": matplotlib.__version__}
+
+
+def parameter_names(n_alpha: int, n_beta: int, r: int, m: int, prefix: str = "alpha"):
+    """Names of the identified parameters: ``alpha_1.., beta_{i}_{l}{j}`` (1-based).
+
+    Parameters
+    ----------
+    n_alpha : int
+        Number of denominator coefficients.
+    n_beta : int
+        Numerator order.
+    r, m : int
+        Outputs and inputs.
+    prefix : str
+        Name of the denominator coefficients (``alpha_f`` for IMLMS increments).
+
+    Returns
+    -------
+    list of str
+        ``n_alpha + n_beta r m`` names in the order of ``[alpha, beta.ravel()]``.
+
+    Examples
+    --------
+    >>> parameter_names(1, 1, 1, 1)
+    ['alpha_1', 'beta_1_11']
+    """
+    names = [f"{prefix}_{i + 1}" for i in range(n_alpha)]
+    names += [f"beta_{i + 1}_{l + 1}{j + 1}" for i in range(n_beta) for l in range(r)
+              for j in range(m)]
+    return names
+
+
+def _csv(header: list[str], rows: np.ndarray) -> str:
+    buf = io.StringIO()
+    buf.write(",".join(header) + "\n")
+    np.savetxt(buf, rows, delimiter=",", fmt="%.17g")
+    return buf.getvalue()
+
+
+def write_run(result, out: str | Path, figures: bool = True) -> Path:
+    """Write a :class:`~equivsys.scenarios.Result` to ``out``.
+
+    Parameters
+    ----------
+    result : Result
+        From :func:`~equivsys.scenarios.run_scenario`.
+    out : path-like
+        Output folder (created).
+    figures : bool
+        Also draw the PNG figures.
+
+    Returns
+    -------
+    Path
+        The output folder.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    r, m = result.y.shape[1], result.u.shape[1]
+    cols = [result.t[:, None], result.y, result.u]
+    header = ["t"] + [f"y_{i + 1}" for i in range(r)] + [f"u_{j + 1}" for j in range(m)]
+    if result.history is not None:
+        cols += [result.history.y_pred, result.history.error]
+        header += [f"y_pred_{i + 1}" for i in range(r)] + [f"error_{i + 1}" for i in range(r)]
+    atomic_write_text(out / "timeseries.csv", _csv(header, np.hstack(cols)))
+    if result.history is not None:
+        h = result.history
+        N = h.alpha.shape[0]
+        prefix = "alpha_f" if result.truth_increment is not None else "alpha"
+        names = parameter_names(h.alpha.shape[1], h.beta.shape[1], r, m, prefix)
+        values = np.hstack([h.alpha, h.beta.reshape(N, -1)])
+        buf = io.StringIO()
+        buf.write("t,name,value\n")
+        for k in range(N):
+            for name, v in zip(names, values[k], strict=True):
+                buf.write(f"{result.t[k]:.17g},{name},{v:.17g}\n")
+        atomic_write_text(out / "parameters.csv", buf.getvalue())
+    summary = {
+        "scenario": result.scenario.name if result.scenario else None,
+        "source": result.scenario.source if result.scenario else None,
+        "scenario_as_run": result.scenario.data if result.scenario else None,
+        "seed": result.seed,
+        "metrics": result.metrics,
+        "events": result.events,
+        "versions": versions(),
+    }
+    if figures:
+        from equivsys.report.figures import identification_figures
+
+        for name, png in identification_figures(result).items():
+            atomic_write_bytes(out / f"{name}.png", png)
+            summary.setdefault("figures", []).append(f"{name}.png")
+    atomic_write_json(out / "summary.json", summary)
+    return out

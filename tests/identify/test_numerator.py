@@ -1,0 +1,59 @@
+"""Batch least-squares numerator (spec 01 section 5, eqs 2.52-2.63)."""
+
+import numpy as np
+import pytest
+
+from equivsys.identify import InsufficientExcitation, NumeratorWindow, estimate_numerator
+from equivsys.sim.signals import pulsed_wave
+
+from .test_lms import SPEC02_ALPHA, SPEC02_BETA, arma_data
+
+
+def test_mimo_true_alphas_recover_every_entry():
+    """Issue 2: with the true alphas the 2x2 numerator is recovered within 1e-8 (N = 60,000)."""
+    N = 60_000
+    t = np.arange(N) * 1.0
+    U = np.column_stack([pulsed_wave(t, 1.0, 2 * np.pi / 40), pulsed_wave(t, 1.0, 2 * np.pi / 23)])
+    Y, U = arma_data(SPEC02_ALPHA, SPEC02_BETA, N, None, U=U)
+    beta, fit = estimate_numerator(Y, U, SPEC02_ALPHA, 2, full_output=True)
+    assert fit.rank == 4
+    np.testing.assert_allclose(beta, SPEC02_BETA, rtol=0, atol=1e-8)
+
+
+def test_ordering_is_input_major_lag_minor():
+    """Eq 2.55/2.56 ordering, returned in the API layout beta[i-1, l, j]."""
+    rng = np.random.default_rng(0)
+    beta_true = rng.standard_normal((3, 2, 3))
+    Y, U = arma_data([0.5, 0.1, -0.05], beta_true, 500, rng)
+    np.testing.assert_allclose(estimate_numerator(Y, U, [0.5, 0.1, -0.05], 3), beta_true,
+                               atol=1e-10)
+
+
+def test_rank_deficiency_is_reported():
+    U = np.ones((100, 1))  # a constant input cannot separate two lags
+    Y = np.zeros((100, 1))
+    with pytest.warns(InsufficientExcitation):
+        estimate_numerator(Y, U, [0.5, 0.2], 2)
+
+
+def test_too_few_samples():
+    with pytest.raises(ValueError, match="unknowns"):
+        estimate_numerator(np.zeros(3), np.zeros(3), [0.5, 0.2], 2)
+
+
+def test_window_min_and_max():
+    """Chapter VI window: refuse below min_samples; keep at most max_samples equations."""
+    w = NumeratorWindow(1, 1, history=1, min_samples=400, max_samples=1000)
+    y = 0.0
+    for k in range(1500):
+        u = 1.0 if (k // 25) % 2 else -1.0
+        if k == 300:
+            assert not w.ready
+            with pytest.raises(ValueError, match="min_samples"):
+                w.estimate([0.9], 1)
+        w.append([y], [u])
+        y = 0.9 * y + 0.4 * u
+    assert w.length == 1000
+    Yw, Uw = w.records()
+    assert Yw.shape == (1001, 1)
+    np.testing.assert_allclose(w.estimate([0.9], 1).ravel(), [0.4], atol=1e-12)

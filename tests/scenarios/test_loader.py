@@ -1,0 +1,49 @@
+"""Scenario files: validation errors name the file, the key and what was expected."""
+
+import tomllib
+
+import pytest
+
+from equivsys.scenarios import ScenarioError, builtin_scenarios, load_scenario, validate
+
+
+def base():
+    return tomllib.loads((__import__("importlib.resources").resources.files("equivsys.scenarios")
+                          / "first-order-demo.toml").read_text())
+
+
+@pytest.mark.parametrize("name", builtin_scenarios())
+def test_builtin_scenarios_validate(name):
+    assert load_scenario(name).name == name
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (lambda d: d.pop("sampling"), r"sampling: required table"),
+        (lambda d: d["sampling"].update(rate_hz=-5.0), r"sampling.rate_hz: expected a number > 0"),
+        (lambda d: d["sampling"].update(rate_hz="fast"), r"sampling.rate_hz: expected a finite"),
+        (lambda d: d["plant"].update(B=[[1.0], [2.0]]), r"plant.B: expected 1 rows"),
+        (lambda d: d["plant"].update(A=[[1.0, 2.0], [3.0]]), r"plant.A: row 1"),
+        (lambda d: d["identifier"].update(typo=1), r"identifier.typo: unknown key"),
+        (lambda d: d.update(extra=1), r"extra: unknown key"),
+        (lambda d: d["identifier"].update(regressor="measured"), 
+         r"identifier.regressor: expected one of"),
+        (lambda d: d.update(evaluation={"at_s": [99.0]}), r"evaluation.at_s: time 99.0 is beyond"),
+        (lambda d: d["sampling"].update(duration_s=1e9), r"exceeds the limit"),
+    ],
+)
+def test_bad_scenarios(mutate, match):
+    d = base()
+    mutate(d)
+    with pytest.raises(ScenarioError, match=match):
+        validate(d, "bad.toml")
+
+
+def test_file_errors_name_the_file(tmp_path):
+    p = tmp_path / "broken.toml"
+    p.write_text("name = 'x'\n[plant\n")
+    with pytest.raises(ScenarioError, match="broken.toml: not valid TOML"):
+        load_scenario(p)
+    with pytest.raises(ScenarioError, match="unknown scenario"):
+        load_scenario("no-such-scenario")

@@ -1,0 +1,36 @@
+"""Command line: list, run (run folder complete and reproducible), reproduce."""
+
+import json
+
+from equivsys.cli import main
+
+
+def test_list(capsys):
+    assert main(["list"]) == 0
+    assert "first-order-demo" in capsys.readouterr().out
+
+
+def test_run_writes_a_complete_self_describing_folder(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "first-order-demo", "--out", str(out), "--seed", "3"]) == 0
+    for f in ("summary.json", "timeseries.csv", "parameters.csv", "signals.png", "parameters.png"):
+        assert (out / f).is_file(), f
+    s = json.loads((out / "summary.json").read_text())
+    assert s["seed"] == 3 and s["scenario_as_run"]["name"] == "first-order-demo"
+    assert "numpy" in s["versions"]
+    first = (out / "timeseries.csv").read_bytes()
+    assert main(["run", "first-order-demo", "--out", str(out), "--seed", "3"]) == 0
+    assert (out / "timeseries.csv").read_bytes() == first
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_run_bad_scenario_file(tmp_path, capsys):
+    p = tmp_path / "bad.toml"
+    p.write_text('name = "x"\nkind = "identification"\n')
+    assert main(["run", str(p)]) == 2
+    assert "bad.toml: plant: required table is missing" in capsys.readouterr().err
+
+
+def test_reproduce_table_3_2(tmp_path, capsys):
+    assert main(["reproduce", "table-3.2", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "table-3.2.md").is_file()

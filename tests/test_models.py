@@ -1,0 +1,120 @@
+"""equivsys.models: ZOH discretization, theoretical ARMA coefficients (spec 01 section 11), e_p."""
+
+import numpy as np
+import pytest
+import scipy.signal
+
+from equivsys import (
+    ArmaModel,
+    StateSpace,
+    combine_denominators,
+    discretize,
+    parameter_error,
+    theoretical_arma,
+)
+from equivsys.sim.plants import modal_plant
+
+
+def test_discretize_matches_scipy_cont2discrete():
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((4, 4)) - 3 * np.eye(4)
+    B = rng.standard_normal((4, 2))
+    H = rng.standard_normal((3, 4))
+    d = discretize(StateSpace(A, B, H), 0.05)
+    Ad, Bd, *_ = scipy.signal.cont2discrete((A, B, H, np.zeros((3, 2))), 0.05, method="zoh")
+    np.testing.assert_allclose(d.A, Ad, rtol=1e-12)
+    np.testing.assert_allclose(d.B, Bd, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "fs, a, alpha, beta",
+    [(2, -0.5, 0.778801, 0.884797), (5, -0.5, 0.904837, 0.380650), (80, -0.5, 0.993769, 0.024922),
+     (5, -2.0, 0.670320, 0.329680)],
+)
+def test_first_order_table_spec01_11_1(fs, a, alpha, beta):
+    """Spec 01 section 11.1: alpha = e^(aT), beta = (e^(aT) - 1) b / a, b = 2."""
+    m = theoretical_arma(discretize(StateSpace([[a]], [[2.0]], [[1.0]]), 1.0 / fs))
+    assert m.alpha[0] == pytest.approx(alpha, abs=5e-7)
+    assert m.beta[0, 0, 0] == pytest.approx(beta, abs=5e-7)
+
+
+def test_imlms_plant_coefficients_spec01_11_4():
+    """Spec 01 section 11.4: the sixth-order modal plant of section III-D at 10 Hz."""
+    modes = [dict(omega=1.0, zeta=0.1, b=1.0, h=1.0), dict(omega=4.0, zeta=0.1, b=2.5, h=2.5),
+             dict(omega=8.0, zeta=0.1, b=1.0, h=1.0)]
+    m1 = theoretical_arma(discretize(modal_plant(modes[:1]), 0.1))
+    np.testing.assert_allclose(m1.alpha, [1.970306, -0.980199], atol=5e-7)
+    m12 = theoretical_arma(discretize(modal_plant(modes[:2]), 0.1))
+    np.testing.assert_allclose(m12.beta.ravel(), [0.034994, -0.033795, -0.032321, 0.033209],
+                               atol=5e-7)
+    m2 = theoretical_arma(discretize(modal_plant(modes[1:2]), 0.1))
+    np.testing.assert_allclose(combine_denominators(m1.alpha, m2.alpha), m12.alpha, atol=1e-12)
+    full = theoretical_arma(discretize(modal_plant(modes), 0.1))
+    np.testing.assert_allclose(
+        full.alpha, [5.033278, -11.078346, 13.709740, -10.092620, 4.198158, -0.771052], atol=5e-6)
+
+
+def test_arma_recursion_reproduces_state_space_simulation():
+    """The exact ARMA model and the discrete state-space model give the same outputs."""
+    rng = np.random.default_rng(1)
+    A = rng.standard_normal((3, 3)) - 2 * np.eye(3)
+    d = discretize(StateSpace(A, rng.standard_normal((3, 2)), rng.standard_normal((2, 3))), 0.1)
+    mdl = theoretical_arma(d)
+    U = rng.standard_normal((200, 2))
+    x = np.zeros(3)
+    Yss = np.empty((200, 2))
+    for k in range(200):
+        Yss[k] = d.H @ x
+        x = d.A @ x + d.B @ U[k]
+    Y = np.zeros((200, 2))
+    for k in range(200):
+        for i in range(1, 4):
+            if k - i >= 0:
+                Y[k] += mdl.alpha[i - 1] * Y[k - i] + mdl.beta[i - 1] @ U[k - i]
+    np.testing.assert_allclose(Y, Yss, atol=1e-10)
+
+
+def test_frequency_response_of_arma_equals_state_space():
+    rng = np.random.default_rng(2)
+    d = discretize(StateSpace(-np.eye(2) + 0.3 * rng.standard_normal((2, 2)),
+                              rng.standard_normal((2, 2)), rng.standard_normal((2, 2))), 0.2)
+    mdl = theoretical_arma(d)
+    w = np.linspace(0.1, 10, 7)
+    np.testing.assert_allclose(mdl.frequency_response(w), d.frequency_response(w), atol=1e-10)
+
+
+def test_from_polynomial_mapping_spec02_1_2():
+    """a_i = -alpha_i, M_i = B_i (spec 02 section 1.2)."""
+    m = ArmaModel.from_polynomial([-1.2, 0.35], np.ones((2, 2, 2)), domain="z")
+    np.testing.assert_array_equal(m.alpha, [1.2, -0.35])
+    np.testing.assert_allclose(np.sort(m.poles().real), [0.5, 0.7])
+    assert m.is_stable()
+    s = ArmaModel.from_polynomial([5.0, 6.0], np.ones((2, 1, 1)), domain="s")
+    assert s.is_stable() and not ArmaModel([1.0, 0.5], np.ones(2)).is_stable()
+
+
+def test_parameter_error_table_3_2():
+    """Eq 3.7 as root-sum-square: Table 3.2's .9040/.3857 against .9048/.3807 is 1.33 %."""
+    assert parameter_error([0.9040, 0.3857], [0.904837, 0.380650]) == pytest.approx(1.33, abs=5e-3)
+    assert parameter_error([0.9040, 0.3857], [0.904837, 0.380650], method="sum_abs") == \
+        pytest.approx(1.42, abs=5e-3)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: ArmaModel([], [1.0]), "alpha"),
+        (lambda: ArmaModel([0.5], np.ones((2, 1, 1))), "beta"),
+        (lambda: ArmaModel([np.nan], [1.0]), "alpha"),
+        (lambda: ArmaModel([0.5], [1.0], domain="w"), "domain"),
+        (lambda: StateSpace([[1.0, 2.0]], [[1.0]], [[1.0]]), "A"),
+        (lambda: StateSpace([[1.0]], [[1.0], [2.0]], [[1.0]]), "B"),
+        (lambda: StateSpace([[1.0]], [[1.0]], [[1.0, 2.0]]), "H"),
+        (lambda: discretize(StateSpace([[1.0]], [[1.0]], [[1.0]]), -1.0), "dt"),
+        (lambda: theoretical_arma(StateSpace([[1.0]], [[1.0]], [[1.0]])), "ss_discrete"),
+        (lambda: parameter_error([1.0], [1.0, 2.0]), "estimate"),
+    ],
+)
+def test_bad_input(call, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        call()
