@@ -191,7 +191,17 @@ class ArmaModel:
         return bool(np.all(p.real < 0.0))
 
     def evaluate(self, x) -> np.ndarray:
-        """Transfer matrix ``M(x)/d(x)`` at complex points ``x``; shape ``x.shape + (r, m)``.
+        """Transfer matrix ``M(x)/d(x)`` at complex points ``x``.
+
+        Parameters
+        ----------
+        x : array_like of complex
+            Points of the model's domain (z or s).
+
+        Returns
+        -------
+        ndarray, shape ``x.shape + (r, m)``
+            Complex response.
 
         Examples
         --------
@@ -209,7 +219,15 @@ class ArmaModel:
     def frequency_response(self, omega) -> np.ndarray:
         """Response at ``z = exp(j omega dt)`` (z domain, ``dt`` default 1) or ``s = j omega``.
 
-        ``omega`` in rad/s (rad/sample when ``dt`` is None); returns shape ``(len, r, m)``.
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s (rad/sample when ``dt`` is None).
+
+        Returns
+        -------
+        ndarray, shape (len(omega), r, m)
+            Complex response.
         """
         omega = np.asarray(omega, dtype=float)
         if self.domain == "s":
@@ -333,7 +351,18 @@ class StateSpace:
         return np.linalg.eigvals(self.A).astype(complex)
 
     def evaluate(self, x) -> np.ndarray:
-        """Transfer matrix ``H (xI - A)^-1 B + L`` at complex points; shape ``x.shape + (r, m)``."""
+        """Transfer matrix ``H (xI - A)^-1 B + L`` at complex points.
+
+        Parameters
+        ----------
+        x : array_like of complex
+            Points (s or z).
+
+        Returns
+        -------
+        ndarray, shape ``x.shape + (r, m)``
+            Complex response.
+        """
         x = np.atleast_1d(np.asarray(x, dtype=complex))
         out = np.empty(x.shape + (self.r, self.m), dtype=complex)
         eye = np.eye(self.n)
@@ -342,7 +371,18 @@ class StateSpace:
         return out
 
     def frequency_response(self, omega) -> np.ndarray:
-        """Response at ``s = j omega`` (continuous) or ``z = exp(j omega dt)``; ``(len, r, m)``."""
+        """Response at ``s = j omega`` (continuous) or ``z = exp(j omega dt)``.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s.
+
+        Returns
+        -------
+        ndarray, shape (len(omega), r, m)
+            Complex response.
+        """
         omega = np.asarray(omega, dtype=float)
         if self.dt is None:
             return self.evaluate(1j * omega)

@@ -27,7 +27,7 @@ def test_builtin_scenarios_validate(name):
         (lambda d: d["plant"].update(A=[[1.0, 2.0], [3.0]]), r"plant.A: row 1"),
         (lambda d: d["identifier"].update(typo=1), r"identifier.typo: unknown key"),
         (lambda d: d.update(extra=1), r"extra: unknown key"),
-        (lambda d: d["identifier"].update(regressor="measured"), 
+        (lambda d: d["identifier"].update(regressor="measured"),
          r"identifier.regressor: expected one of"),
         (lambda d: d.update(evaluation={"at_s": [99.0]}), r"evaluation.at_s: time 99.0 is beyond"),
         (lambda d: d["sampling"].update(duration_s=1e9), r"exceeds the limit"),
