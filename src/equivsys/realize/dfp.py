@@ -102,7 +102,8 @@ class CountedFunction:
 
 
 def difference_gradient(f: Callable, z, f0: float | None = None, *,
-                        scheme: str = "central", step: float | None = None) -> np.ndarray:
+                        scheme: str = "central", step=None,
+                        curvature: bool = False):
     """Finite-difference gradient of ``f`` at ``z``.
 
     Parameters
@@ -112,16 +113,22 @@ def difference_gradient(f: Callable, z, f0: float | None = None, *,
     z : array_like, shape (p,)
         Point.
     f0 : float, optional
-        ``f(z)``, reused by the forward scheme.
+        ``f(z)``, reused by the forward scheme and the curvature estimate.
     scheme : {"central", "forward"}
         Difference scheme: 2p evaluations (error O(h^2)) or p evaluations (O(h)).
-    step : float, optional
-        Relative step; default ``eps^(1/3)`` (central) or ``sqrt(eps)`` (forward).
+    step : float or array_like of shape (p,), optional
+        A float is a relative step (default ``eps^(1/3)`` central, ``sqrt(eps)`` forward,
+        times ``max(1, |z_i|)``); an array gives the absolute steps ``h_i``.
+    curvature : bool
+        Also return the diagonal second differences ``(f(z+h) + f(z-h) - 2 f(z)) / h^2``
+        (central scheme, needs ``f0``); they come free with the central points.
 
     Returns
     -------
-    ndarray, shape (p,)
+    g : ndarray, shape (p,)
         Gradient estimate.
+    curv : ndarray, shape (p,)
+        Only with ``curvature=True``.
 
     Examples
     --------
@@ -132,21 +139,44 @@ def difference_gradient(f: Callable, z, f0: float | None = None, *,
     eps = np.finfo(float).eps
     if scheme not in ("central", "forward"):
         raise ValueError(f"scheme: expected 'central' or 'forward', got {scheme!r}")
-    rel = step if step is not None else (eps ** (1 / 3) if scheme == "central" else np.sqrt(eps))
-    g = np.empty_like(z)
-    if scheme == "forward" and f0 is None:
+    if step is None or np.ndim(step) == 0:
+        rel = step if step is not None else (eps ** (1 / 3) if scheme == "central"
+                                             else np.sqrt(eps))
+        h = rel * np.maximum(1.0, np.abs(z))
+    else:
+        h = np.broadcast_to(np.asarray(step, float), z.shape)
+    if (scheme == "forward" or curvature) and f0 is None:
         f0 = f(z)
+    g = np.empty_like(z)
+    curv = np.full_like(z, np.nan)
     for i in range(z.size):
-        h = rel * max(1.0, abs(z[i]))
         zp = z.copy()
-        zp[i] += h
+        zp[i] += h[i]
+        fp = f(zp)
         if scheme == "central":
             zm = z.copy()
-            zm[i] -= h
-            g[i] = (f(zp) - f(zm)) / (2 * h)
+            zm[i] -= h[i]
+            fm = f(zm)
+            g[i] = (fp - fm) / (2 * h[i])
+            if curvature:
+                curv[i] = (fp + fm - 2 * f0) / h[i] ** 2
         else:
-            g[i] = (f(zp) - f0) / h
-    return g
+            g[i] = (fp - f0) / h[i]
+    return (g, curv) if curvature else g
+
+
+def _adapt_steps(h, z, f0, curv):
+    """Stewart-style difference intervals: balance truncation and round-off for each variable.
+
+    ``h_i ~ (eps |f| / |f_ii|)^(1/3)`` (central scheme), bounded to
+    ``[1e-12, 1e-3] * (1 + |z_i|)``; a variable without a usable curvature keeps its step.
+    """
+    eps = np.finfo(float).eps
+    good = np.isfinite(curv) & (np.abs(curv) > 0)
+    cand = np.where(good, 4.0 * np.cbrt(eps * max(abs(f0), 1e-300) / np.where(good, np.abs(curv),
+                                                                               1.0)), h)
+    scale = 1.0 + np.abs(z)
+    return np.clip(cand, 1e-12 * scale, 1e-3 * scale)
 
 
 def line_minimize(phi: Callable[[float], float], f0: float, t0: float = 1.0, *,
@@ -342,7 +372,17 @@ def dfp_minimize(fun: Callable, z0, *, ftol: float = 1e-11, gtol: float = 1e-12,
         raise ValueError(f"z0: expected shape (p,), got {z.shape}")
     p = z.size
     fz = f(z)
-    grad = lambda x, fx: difference_gradient(f, x, fx, scheme=scheme)  # noqa: E731
+    steps = (np.finfo(float).eps ** (1 / 3) if scheme == "central" else
+             np.sqrt(np.finfo(float).eps)) * np.maximum(1.0, np.abs(z))
+
+    def grad(x, fx):
+        nonlocal steps
+        if scheme == "forward":
+            return difference_gradient(f, x, fx, scheme="forward", step=steps)
+        gx, curv = difference_gradient(f, x, fx, scheme="central", step=steps, curvature=True)
+        steps = _adapt_steps(steps, x, fx, curv)
+        return gx
+
     g = grad(z, fz)
     S = np.eye(p)
     fresh = True  # S is the identity: scale it at the next update

@@ -39,6 +39,7 @@ from equivsys.realize.faddeeva import (
 __all__ = ["LinearSolution", "partitioned_linear", "validate_polynomial", "NORMALIZATIONS"]
 
 NORMALIZATIONS = ("auto", "ones", "first-state", "dual")
+_SINGULAR = 1.0 / np.finfo(float).eps  # condition numbers at or above this count as singular
 
 
 @dataclass(frozen=True)
@@ -134,8 +135,9 @@ def _solve_row_fixed(a, M, C, hu):
     T_H = np.stack([hu @ C[k] for k in range(n)])  # (n, n), eq 4.46
     V_B = M[:, 0, :]  # (n, m), eq 4.47
     cond = _cond(T_H)
-    if not np.isfinite(cond):
-        raise ValueError("normalization: T_H is singular for this denominator (d(1) = 0?)")
+    if not cond < _SINGULAR:
+        raise ValueError(f"normalization: T_H is singular for this denominator (cond {cond:.3g};"
+                         " d(1) = 0?); use 'first-state' or 'auto'")
     B = np.linalg.solve(T_H, V_B)  # eq 4.49 (with V_B, spec 02 typo note)
     T_B = np.concatenate([C[k] @ B for k in range(n)], axis=1)  # (n, n m), eq 4.50
     H = np.empty((r, n))
@@ -155,8 +157,9 @@ def _solve_dual(a, M, C):
     T = np.stack([C[k] @ b0 for k in range(n)], axis=1)  # (n, n)
     V = np.stack([M[k, :, 0] for k in range(n)], axis=1)  # (r, n)
     cond = _cond(T)
-    if not np.isfinite(cond):
-        raise ValueError("normalization: the dual matrix [C_k 1] is singular (d(1) = 0?)")
+    if not cond < _SINGULAR:
+        raise ValueError(f"normalization: the dual matrix [C_k 1] is singular (cond {cond:.3g};"
+                         " d(1) = 0?); use 'first-state' or 'auto'")
     H = np.linalg.solve(T.T, V.T).T
     B = np.empty((n, m))
     B[:, 0] = b0
