@@ -6,14 +6,16 @@ elements ``p_a = H[1 + i, j]`` of ``H_L`` (``H_U = ones``); ``G = H C_n`` (r x n
 ``B = G^+ M_n`` (eq 4.30, 4.34). With ``E_a`` the unit matrix at ``(1 + i, j)``, ``dG_a = E_a C_n``
 and ``d2G = 0``:
 
-* ``r <= n`` (G of full row rank): ``S = G G'``, ``Y = S^-1 M_n``, ``B = G' Y``;
-  ``dS_a = dG_a G' + G dG_a'``, ``dY_a = -S^-1 dS_a Y``, ``dB_a = dG_a' Y + G' dY_a``;
-  ``d2S_ab = dG_a dG_b' + dG_b dG_a'``,
-  ``d2Y_ab = -S^-1 (d2S_ab Y + dS_a dY_b + dS_b dY_a)``,
-  ``d2B_ab = dG_a' dY_b + dG_b' dY_a + G' d2Y_ab``.
+* ``r = n`` (the thesis's 2x2x2 case): ``G B = M_n``, ``dB_a = -G^-1 dG_a B``,
+  ``d2B_ab = -G^-1 (dG_a dB_b + dG_b dB_a)``.
 * ``r > n`` (full column rank): ``S = G' G``, ``S B = G' M_n``;
   ``dB_a = S^-1 (dG_a' M_n - dS_a B)``, ``d2B_ab = -S^-1 (d2S_ab B + dS_a dB_b + dS_b dB_a)``
   with ``dS_a = dG_a' G + G' dG_a``, ``d2S_ab = dG_a' dG_b + dG_b' dG_a``.
+* ``r < n``: eq 4.30 does not determine B; the generalization of
+  :func:`equivsys.realize.nonlinear.b_from_h` (constant term exact, the rest of B by weighted
+  least squares on the other terms) is a KKT system ``KKT(H) X = rhs(H)`` per column, linear in
+  H through ``K`` and ``G``; its derivatives follow by implicit differentiation
+  (:func:`_constrained_b`).
 
 Residuals ``rho_k = (M_k - H C_k B) / M~_k`` (eq 4.25), ``J = sum rho^2`` (eq 4.33):
 ``J_p = 2 sum rho drho``, ``J_pp = 2 sum (drho_a drho_b + rho d2rho_ab)`` with
@@ -36,6 +38,7 @@ from equivsys.realize.linear import validate_polynomial
 from equivsys.realize.nonlinear import (
     NonlinearSolution,
     b_from_h,
+    constrained_system,
     make_transform,
     start_point,
 )
@@ -87,11 +90,10 @@ def partitioned_derivatives(h_lower, C, M, *, order: int = 2):
     for a in range(P):
         dH[a, 1 + a // n, a % n] = 1.0
     dG = dH @ Cn  # (P, r, n)
-    full_row = r <= n
-    if full_row:
-        S = G @ G.T
-        Y = np.linalg.solve(S, M[-1])
-        B = G.T @ Y
+    if r < n:
+        B, dB, d2B = _constrained_b(H, C, M, dH, order)
+    elif r == n:
+        B = np.linalg.solve(G, M[-1])
     else:
         S = G.T @ G
         B = np.linalg.solve(S, G.T @ M[-1])
@@ -101,12 +103,9 @@ def partitioned_derivatives(h_lower, C, M, *, order: int = 2):
     if order == 0:
         return J
     dGt = dG.transpose(0, 2, 1)  # (P, n, r)
-    if full_row:
-        dS = dG @ G.T
-        dS = dS + dS.transpose(0, 2, 1)
-        dY = -np.linalg.solve(S, dS @ Y)  # (P, r, m)
-        dB = dGt @ Y + G.T @ dY
-    else:
+    if r == n:
+        dB = -np.linalg.solve(G, dG @ B)
+    elif r > n:
         dS = dGt @ G
         dS = dS + dS.transpose(0, 2, 1)
         dB = np.linalg.solve(S, dGt @ M[-1] - dS @ B)
@@ -116,16 +115,11 @@ def partitioned_derivatives(h_lower, C, M, *, order: int = 2):
     J_p = 2.0 * np.einsum("krm,akrm->a", rho, drho)
     if order == 1:
         return J, J_p
-    if full_row:
-        d2S = np.einsum("arn,bsn->abrs", dG, dG)
-        d2S = d2S + d2S.transpose(1, 0, 2, 3)
-        rhs = d2S @ Y + np.einsum("ars,bsm->abrm", dS, dY)
-        rhs = rhs + rhs.transpose(1, 0, 2, 3)
-        rhs = rhs - d2S @ Y  # the d2S term appears once
-        d2Y = -np.linalg.solve(S, rhs.reshape(P * P, r, m)).reshape(P, P, r, m)
-        cross = np.einsum("anr,brm->abnm", dGt, dY)
-        d2B = cross + cross.transpose(1, 0, 2, 3) + G.T @ d2Y
-    else:
+    if r == n:
+        cross = np.einsum("arp,bpm->abrm", dG, dB)
+        d2B = -np.linalg.solve(G, (cross + cross.transpose(1, 0, 2, 3)).reshape(P * P, r, m))
+        d2B = d2B.reshape(P, P, n, m)
+    elif r > n:
         d2S = np.einsum("anr,brp->abnp", dGt, dG)
         d2S = d2S + d2S.transpose(1, 0, 2, 3)
         cross = np.einsum("anp,bpm->abnm", dS, dB)
@@ -136,6 +130,54 @@ def partitioned_derivatives(h_lower, C, M, *, order: int = 2):
     J_pp = 2.0 * (np.einsum("akrm,bkrm->ab", drho, drho)
                   - np.einsum("krm,abkrm->ab", rho, d2fit / W))
     return J, J_p, J_pp
+
+
+def _constrained_b(H, C, M, dH, order):
+    """B(H) of the r < n generalization of eq 4.30 and its first/second derivatives.
+
+    Per column j, ``X = [b_j; lambda]`` solves ``KKT X = rhs`` (see
+    :func:`equivsys.realize.nonlinear.constrained_system`); ``KKT`` and ``rhs`` depend on H
+    through ``K`` (linear) and ``G`` (linear), so ``dX_a = KKT^-1 (drhs_a - dKKT_a X)`` and
+    ``d2X_ab = -KKT^-1 (d2KKT_ab X + dKKT_a dX_b + dKKT_b dX_a)`` with
+    ``d2KKT_ab = [[dK_a' dK_b + dK_b' dK_a, 0], [0, 0]]``.
+    """
+    n, r, m = M.shape
+    P = dH.shape[0]
+    B = np.empty((n, m))
+    dB = np.empty((P, n, m))
+    d2B = np.empty((P, P, n, m))
+    W = residual_weights(M)
+    dKraw = np.concatenate([dH @ C[k] for k in range(n - 1)], axis=1)  # (P, (n-1) r, n)
+    dG = dH @ C[-1]
+    for j in range(m):
+        kkt, rhs = constrained_system(H, C, M, j)
+        D = 1.0 / W[:-1, :, j].reshape(-1)
+        K = D[:, None] * np.concatenate([H @ C[k] for k in range(n - 1)], axis=0)
+        v = D * M[:-1, :, j].reshape(-1)
+        X = np.linalg.solve(kkt, rhs)
+        B[:, j] = X[:n]
+        if order == 0:
+            continue
+        dK = D[None, :, None] * dKraw  # (P, (n-1) r, n)
+        dKK = np.einsum("aqn,qp->anp", dK, K)
+        dkkt = np.zeros((P, n + r, n + r))
+        dkkt[:, :n, :n] = dKK + dKK.transpose(0, 2, 1)
+        dkkt[:, :n, n:] = dG.transpose(0, 2, 1)
+        dkkt[:, n:, :n] = dG
+        drhs = np.zeros((P, n + r))
+        drhs[:, :n] = np.einsum("aqn,q->an", dK, v)
+        dX = np.linalg.solve(kkt, (drhs - dkkt @ X).T).T  # (P, n + r)
+        dB[:, :, j] = dX[:, :n]
+        if order < 2:
+            continue
+        d2k = np.einsum("aqn,bqp->abnp", dK, dK)
+        d2k = d2k + d2k.transpose(0, 1, 3, 2)
+        t = np.einsum("aij,bj->abi", dkkt, dX)
+        rhs2 = t + t.transpose(1, 0, 2)
+        rhs2[:, :, :n] += d2k @ X[:n]
+        d2X = -np.linalg.solve(kkt, rhs2.reshape(P * P, n + r).T).T
+        d2B[:, :, :, j] = d2X.reshape(P, P, n + r)[:, :, :n]
+    return B, dB, d2B
 
 
 def _newton_step(g, Hs):
@@ -205,7 +247,7 @@ def partitioned_newton(a, M, *, bounds=(-10.0, 10.0), start: str = "linear", h0=
     C = resolvent_numerators(a)
     P = (r - 1) * n
     rng = np.random.default_rng(seed)
-    _, HL0, extra = start_point(a, M, kind="H", start=start, h0=h0, b0=None, rng=rng)
+    extra = 0
 
     def finish(hl, J, calls, iters, converged, message):
         H = np.ones((r, n))
@@ -217,6 +259,7 @@ def partitioned_newton(a, M, *, bounds=(-10.0, 10.0), start: str = "linear", h0=
     if P == 0:
         return finish(np.zeros(0), partitioned_derivatives(np.zeros(0), C, M, order=0), 1, 0,
                       True, "no free parameters")
+    _, HL0, extra = start_point(a, M, kind="H", start=start, h0=h0, b0=None, rng=rng)
     T = make_transform(bounds, P)
     if HL0 is None:
         HL0 = rng.uniform(T.mid - T.half, T.mid + T.half).reshape(r - 1, n)
