@@ -58,9 +58,8 @@ class _LmsCore(RecursiveFilter):
         self._ai = np.ascontiguousarray(ai, dtype=np.float64)
         self._beta = np.ascontiguousarray(self._initial_beta(beta0))
         self._init = (self._ai.copy(), self._beta.copy())
-        self._w = np.empty((p, self._r))
-        self._yp = np.empty(self._r)
-        self._err = np.empty(self._r)
+        self._rec1 = (np.empty((1, p)), np.empty((1,) + self._beta.shape),
+                      np.empty((1, self._r)), np.empty((1, self._r)))
         self._updates = 0
 
     # -- streaming and batch --------------------------------------------------------------
@@ -87,13 +86,14 @@ class _LmsCore(RecursiveFilter):
             On a wrong shape or a non-finite entry; the filter's state is then unchanged.
         """
         y, u = self._sample(y, u)
-        if _kernels.lms_step(y, u, self._af, self._ai, self._beta, self._XS, self._US,
-                             self._mua, self._mub, self._ysr, self._yst, self._us,
-                             self.regressor == "output-error", self._guard, self._count,
-                             self._yp, self._err, self._w):
-            self._updates += 1
+        rec = self._rec1
+        ups = _kernels.lms_run(y.reshape(1, -1), u.reshape(1, -1), self._af, self._ai,
+                               self._beta, self._XS, self._US, self._mua, self._mub, self._ysr,
+                               self._yst, self._us, self.regressor == "output-error",
+                               self._guard, self._count, *rec)
+        self._updates += ups
         self._count += 1
-        return self._yp.copy(), self._err.copy()
+        return rec[2][0].copy(), rec[3][0].copy()
 
     def run(self, Y, U) -> History:
         """Process a whole record in one compiled call; identical to N calls of :meth:`update`.

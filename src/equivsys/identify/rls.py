@@ -94,8 +94,7 @@ class RLS(RecursiveFilter):
         self._P = np.eye(self._theta.size) * p0
         self._init = (self._theta.copy(), self._P.copy())
         nt = self._theta.size
-        self._yp, self._err = np.empty(self._r), np.empty(self._r)
-        self._phi, self._Pphi = np.empty(nt), np.empty(nt)
+        self._rec1 = (np.empty((1, nt)), np.empty((1, self._r)), np.empty((1, self._r)))
 
     def update(self, y, u) -> tuple[np.ndarray, np.ndarray]:
         """Process one sample; see :meth:`equivsys.identify.LMS.update`.
@@ -113,11 +112,12 @@ class RLS(RecursiveFilter):
             Prediction from past data and ``y - y_pred``.
         """
         y, u = self._sample(y, u)
-        _kernels.rls_step(y, u, self._theta, self._P, self._XS, self._US, self._ysr, self._yst,
-                          self._us, self.regressor == "output-error", self.forgetting,
-                          self._yp, self._err, self._phi, self._Pphi)
+        rec = self._rec1
+        _kernels.rls_run(y.reshape(1, -1), u.reshape(1, -1), self._theta, self._P, self._XS,
+                         self._US, self._ysr, self._yst, self._us,
+                         self.regressor == "output-error", self.forgetting, *rec)
         self._count += 1
-        return self._yp.copy(), self._err.copy()
+        return rec[1][0].copy(), rec[2][0].copy()
 
     def run(self, Y, U) -> History:
         """Process a whole record in one compiled call; identical to repeated :meth:`update`.
