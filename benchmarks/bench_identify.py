@@ -76,7 +76,7 @@ def run() -> str:
                     X[i:, i - 1] = Y[:Nn - i, 0]
                     X[i:, n + i - 1] = U[:Nn - i, 0]
 
-                def pad():
+                def pad(n=n, Y=Y, X=X, Nn=Nn):
                     flt = pa.filters.FilterLMS(n=2 * n, mu=2e-4, w=np.zeros(2 * n))
                     for k in range(Nn):
                         flt.adapt(Y[k, 0], X[k])
