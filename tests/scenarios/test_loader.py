@@ -47,3 +47,14 @@ def test_file_errors_name_the_file(tmp_path):
         load_scenario(p)
     with pytest.raises(ScenarioError, match="unknown scenario"):
         load_scenario("no-such-scenario")
+
+
+def test_diverging_run_is_reported_not_raised():
+    """A filter that blows up yields a run with diverged_at_s and no e_p afterwards."""
+    from equivsys.scenarios import run_scenario
+
+    d = base()
+    d["identifier"]["mu"] = 50.0
+    res = run_scenario(validate(d, "diverging.toml"))
+    assert res.metrics["diverged_at_s"] is not None
+    assert res.metrics["ep_alpha_final"] is None

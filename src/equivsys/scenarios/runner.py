@@ -192,8 +192,11 @@ def _run_identifier(f, Y, U, idf) -> History:
     for k0 in range(0, Y.shape[0], every):
         k1 = min(k0 + every, Y.shape[0])
         parts.append(f.run(Y[k0:k1], U[k0:k1]))
-        if k1 >= lo + f.model.n:
-            s = max(0, k1 - hi - f.model.n)
+        if not (np.all(np.isfinite(f.alpha)) and np.all(np.isfinite(f.beta))):
+            continue  # diverged: keep recording, stop re-solving (the run reports it)
+        n_hist = f.model.n
+        if k1 >= lo + n_hist:
+            s = max(0, k1 - hi - n_hist)
             f.beta = estimate_numerator(Y[s:k1], U[s:k1], f.model.alpha, f.n_beta)
             parts[-1].beta[-1] = f.beta
     return History(alpha=np.concatenate([p.alpha for p in parts]),
@@ -246,19 +249,26 @@ def run_scenario(scenario: Scenario, seed: int | None = None) -> Result:
     hist = _run_identifier(f, Y, U, scenario.data["identifier"])
     truth, inc = true_models(scenario)
     metrics: dict = {"samples": int(t.size), "updates": int(hist.updates)}
+    bad = ~(np.all(np.isfinite(hist.alpha), axis=1)
+            & np.all(np.isfinite(hist.beta.reshape(t.size, -1)), axis=1))
+    metrics["diverged_at_s"] = float(t[np.argmax(bad)]) if bad.any() else None
+
+    def ep(est, tru):
+        return parameter_error(est, tru) if np.all(np.isfinite(est)) else None
+
     at = scenario.data.get("evaluation", {}).get("at_s")
     points = [(f"{ts:g}s", int(round(ts / dt)) - 1) for ts in at] if at else [("final", -1)]
     for tag, k in points:
         k = min(max(k, 0), t.size - 1) if k >= 0 else t.size - 1
         if inc is not None:
-            metrics[f"ep_alpha_inc_{tag}"] = parameter_error(hist.alpha[k], inc)
+            metrics[f"ep_alpha_inc_{tag}"] = ep(hist.alpha[k], inc)
         else:
-            metrics[f"ep_alpha_{tag}"] = parameter_error(hist.alpha[k], truth.alpha)
+            metrics[f"ep_alpha_{tag}"] = ep(hist.alpha[k], truth.alpha)
         if hist.beta.shape[1:] == truth.beta.shape:
-            metrics[f"ep_beta_{tag}"] = parameter_error(hist.beta[k], truth.beta)
-    if f.model.n == 1 and f.r == 1 and f.m == 1:
+            metrics[f"ep_beta_{tag}"] = ep(hist.beta[k], truth.beta)
+    if hist.alpha.shape[1] == 1 and f.r == 1 and f.m == 1 and inc is None and not bad.any():
         metrics["alpha"] = float(hist.alpha[-1, 0])
         metrics["beta"] = float(hist.beta[-1, 0, 0, 0])
-        metrics["ep"] = parameter_error([metrics["alpha"], metrics["beta"]], truth.parameters())
+        metrics["ep"] = ep([metrics["alpha"], metrics["beta"]], truth.parameters())
     return Result(t=t, y=Y, u=U, y_com=None, metrics=metrics, history=hist, truth=truth,
                   truth_increment=inc, scenario=scenario, seed=seed)
