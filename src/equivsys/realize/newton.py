@@ -35,13 +35,8 @@ import numpy as np
 
 from equivsys.realize.faddeeva import residual_weights, resolvent_numerators
 from equivsys.realize.linear import validate_polynomial
-from equivsys.realize.nonlinear import (
-    NonlinearSolution,
-    b_from_h,
-    constrained_system,
-    make_transform,
-    start_point,
-)
+from equivsys.realize.nonlinear import NonlinearSolution, make_transform, start_point
+from equivsys.realize.partition import b_from_h, constrained_system
 
 __all__ = ["partitioned_derivatives", "partitioned_newton"]
 
