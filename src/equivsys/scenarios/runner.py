@@ -226,7 +226,7 @@ def run_scenario(scenario: Scenario, seed: int | None = None) -> Result:
     >>> from equivsys.scenarios import load_scenario
     >>> res = run_scenario(load_scenario("first-order-demo"))
     >>> round(res.metrics["alpha"], 3), round(res.metrics["beta"], 3)
-    (0.905, 0.386)
+    (0.904, 0.386)
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")

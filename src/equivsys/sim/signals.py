@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["square_wave", "pulsed_wave", "table_3_1", "sample_times"]
+__all__ = ["square_wave", "pulsed_wave", "command_pulse", "step", "window", "table_3_1",
+           "sample_times"]
 
 
 def sample_times(rate_hz: float, duration_s: float) -> np.ndarray:
@@ -98,6 +99,84 @@ def pulsed_wave(t, u_amp: float, omega: float, threshold: float = 0.707) -> np.n
     t = np.asarray(t, dtype=float)
     s = np.sin(omega * t)
     return np.where(np.abs(s) >= threshold, u_amp * np.sign(s), 0.0)
+
+
+def command_pulse(t, y_amp: float, omega: float) -> np.ndarray:
+    """Three-level pulse command of eq 6.13 (``+y_amp`` while ``sin(omega t) > .707``, ``-y_amp``
+    while ``sin(omega t) < -.707``, else 0), evaluated at the sample instants.
+
+    Parameters
+    ----------
+    t : array_like
+        Times, s.
+    y_amp : float
+        Command amplitude.
+    omega : float
+        Frequency, rad/s.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``t``.
+
+    Examples
+    --------
+    >>> command_pulse([0.0, 6.0, 20.0], 0.25, 0.25).tolist()
+    [0.0, 0.25, -0.25]
+    """
+    t = np.asarray(t, dtype=float)
+    s = np.sin(omega * t)
+    return np.where(s > 0.707, y_amp, np.where(s < -0.707, -y_amp, 0.0))
+
+
+def step(t, t0: float, amplitude: float = 1.0) -> np.ndarray:
+    """Step of ``amplitude`` at ``t0``: 0 before, ``amplitude`` from ``t0`` on.
+
+    Parameters
+    ----------
+    t : array_like
+        Times, s.
+    t0 : float
+        Step time, s.
+    amplitude : float
+        Height.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``t``.
+
+    Examples
+    --------
+    >>> step([0.0, 1.0, 2.0], 1.0, 3.0).tolist()
+    [0.0, 3.0, 3.0]
+    """
+    t = np.asarray(t, dtype=float)
+    return np.where(t >= t0, float(amplitude), 0.0)
+
+
+def window(t, t0: float, t1: float) -> np.ndarray:
+    """Indicator of ``t0 <= t < t1`` (multiply a signal by it to keep a time window).
+
+    Parameters
+    ----------
+    t : array_like
+        Times, s.
+    t0, t1 : float
+        Window start (inclusive) and end (exclusive), s.
+
+    Returns
+    -------
+    ndarray
+        1.0 inside, 0.0 outside.
+
+    Examples
+    --------
+    >>> window([0.0, 1.0, 2.0], 1.0, 2.0).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    t = np.asarray(t, dtype=float)
+    return ((t >= t0) & (t < t1)).astype(float)
 
 
 def table_3_1(t, u_con: float, u_amp: float, omega: float, rng: np.random.Generator,

@@ -1,0 +1,1 @@
+"""Supervision: figures of merit (and, with the supervisor issue, the decision logic)."""
