@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["identification_figures"]
+__all__ = ["identification_figures", "closed_loop_figures"]
 
 
 def _png(fig) -> bytes:
@@ -82,4 +82,58 @@ def identification_figures(result) -> dict[str, bytes]:
     fig.suptitle(f"{name}: parameter estimates", fontsize=10)
     fig.tight_layout()
     figs["parameters"] = _png(fig)
+    return figs
+
+
+def closed_loop_figures(result) -> dict[str, bytes]:
+    """PNG figures of a closed-loop run (figs VI-1, VI-6..VI-18 style).
+
+    ``response`` (command, plant and sensor outputs, and the control, with fault and
+    supervisor events marked) and ``merit`` (sigma_c, sigma_I, sigma_LMS against time).
+
+    Parameters
+    ----------
+    result : Result
+        From :func:`~equivsys.scenarios.run_scenario` for a closed-loop scenario.
+
+    Returns
+    -------
+    dict of str to bytes
+        Figure name to PNG content.
+    """
+    rec = result.record
+    name = result.scenario.name if result.scenario else "run"
+    figs = {}
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 1]})
+    ax = axes[0]
+    ax.step(rec.t, rec.y_com, where="post", color="k", lw=0.8, label="y_com")
+    ax.plot(rec.t, rec.y_plant, lw=1.0, label="plant output")
+    if not np.allclose(rec.y, rec.y_plant):
+        ax.plot(rec.t, rec.y, lw=0.8, alpha=0.8, label="sensor output")
+    ax.set_ylabel("output")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(f"{name}: command following")
+    axes[1].step(rec.t, rec.u, where="post", lw=0.9)
+    axes[1].set_ylabel("control u")
+    axes[1].set_xlabel("time")
+    for ev in result.events:
+        for a in axes:
+            a.axvline(ev["t"], color="r", ls="--", lw=0.8)
+        axes[0].annotate(ev.get("kind", "event"), (ev["t"], 0.95),
+                         xycoords=("data", "axes fraction"), fontsize=7, color="r",
+                         rotation=90, va="top")
+    figs["response"] = _png(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3))
+    for key, label in (("sigma_c", "sigma_c (normalized)"), ("sigma_i", "sigma_I"),
+                       ("sigma_lms", "sigma_LMS")):
+        v = rec.merit[key]
+        if np.any(v > 0):
+            ax.plot(rec.t, v, lw=1, label=label)
+    ax.set_xlabel("time")
+    ax.set_ylabel("figure of merit")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{name}: figures of merit (eqs 5.31-5.34)")
+    figs["merit"] = _png(fig)
     return figs

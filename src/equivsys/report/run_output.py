@@ -99,8 +99,19 @@ def write_run(result, out: str | Path, figures: bool = True) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     r, m = result.y.shape[1], result.u.shape[1]
-    cols = [result.t[:, None], result.y, result.u]
-    header = ["t"] + [f"y_{i + 1}" for i in range(r)] + [f"u_{j + 1}" for j in range(m)]
+    rec = result.record
+    if rec is not None:  # closed loop: fixed columns of DESIGN.md, then the extras
+        cols = [rec.t[:, None], rec.y, rec.y_com, rec.u, rec.y_plant, rec.y, rec.y_model,
+                rec.y_lms] + [rec.merit[k][:, None] for k in ("sigma_lms", "sigma_i", "sigma_c")]
+        header = (["t"] + [f"y_{i + 1}" for i in range(r)]
+                  + [f"y_com_{i + 1}" for i in range(r)] + [f"u_{j + 1}" for j in range(m)]
+                  + [f"y_plant_{i + 1}" for i in range(r)]
+                  + [f"y_sensor_{i + 1}" for i in range(r)]
+                  + [f"y_model_{i + 1}" for i in range(r)]
+                  + [f"y_lms_{i + 1}" for i in range(r)] + ["sigma_lms", "sigma_i", "sigma_c"])
+    else:
+        cols = [result.t[:, None], result.y, result.u]
+        header = ["t"] + [f"y_{i + 1}" for i in range(r)] + [f"u_{j + 1}" for j in range(m)]
     if result.history is not None:
         cols += [result.history.y_pred, result.history.error]
         header += [f"y_pred_{i + 1}" for i in range(r)] + [f"error_{i + 1}" for i in range(r)]
@@ -127,9 +138,10 @@ def write_run(result, out: str | Path, figures: bool = True) -> Path:
         "versions": versions(),
     }
     if figures:
-        from equivsys.report.figures import identification_figures
+        from equivsys.report.figures import closed_loop_figures, identification_figures
 
-        for name, png in identification_figures(result).items():
+        figs = closed_loop_figures(result) if rec is not None else identification_figures(result)
+        for name, png in figs.items():
             atomic_write_bytes(out / f"{name}.png", png)
             summary.setdefault("figures", []).append(f"{name}.png")
     atomic_write_json(out / "summary.json", summary)

@@ -171,7 +171,27 @@ def _validate_table(d, table: Table, path: str, src: str):
 def _cross_checks(d: dict, src: str) -> None:
     plant = d["plant"]
     has_abh = all(k in plant for k in ("A", "B", "H"))
-    if "modes" in plant:
+    if "chain" in plant:
+        ch = plant["chain"]
+        need = ("masses", "springs", "zeta", "actuators", "sensors")
+        for key in need:
+            if key not in ch:
+                raise ScenarioError(f"{src}: plant.chain.{key}: required key is missing")
+        for key in ch:
+            if key not in need:
+                raise ScenarioError(f"{src}: plant.chain.{key}: unknown key (expected {need})")
+        if any(k in plant for k in ("A", "B", "H", "modes")):
+            raise ScenarioError(f"{src}: plant: give one of A/B/H, modes or chain")
+        nm = len(ch["masses"]) if isinstance(ch["masses"], list) else 0
+        if nm < 2 or not isinstance(ch["springs"], list) or len(ch["springs"]) != nm - 1:
+            raise ScenarioError(f"{src}: plant.chain: expected N >= 2 masses and N - 1 springs")
+        for key in ("actuators", "sensors"):
+            v = ch[key]
+            if not isinstance(v, list) or not v or any(
+                    not isinstance(i, int) or not 1 <= i <= nm for i in v):
+                raise ScenarioError(f"{src}: plant.chain.{key}: expected mass indices 1..{nm}")
+        n = 2 * nm
+    elif "modes" in plant:
         if any(k in plant for k in ("A", "B", "H")):
             raise ScenarioError(f"{src}: plant: give either A, B, H or modes, not both")
         n = 2 * len(plant["modes"])
@@ -211,6 +231,16 @@ def _cross_checks(d: dict, src: str) -> None:
     for i in d.get("identifier", {}).get("known_modes", []):
         if i > n_modes:
             raise ScenarioError(f"{src}: identifier.known_modes: plant has no mode {i}")
+    for i, f in enumerate(d.get("faults", [])):
+        if f["t"] > s["duration_s"]:
+            raise ScenarioError(
+                f"{src}: faults[{i}].t: time {f['t']} is beyond the run (duration_s = "
+                f"{s['duration_s']})"
+            )
+    if "command" in d:
+        cmd = d["command"]
+        if cmd["type"] == "pulse" and not {"y_amp", "omega"} <= set(cmd):
+            raise ScenarioError(f"{src}: command: a pulse command needs y_amp and omega")
     if d["kind"] == "identification":
         for t in ("input", "identifier"):
             if t not in d:

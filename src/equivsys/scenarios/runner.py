@@ -56,6 +56,8 @@ class Result:
         The scenario as run.
     seed : int
         Seed of the random generator.
+    record : Record or None
+        The closed-loop log (plant and sensor outputs, model prediction, figures of merit).
     """
 
     t: np.ndarray
@@ -69,6 +71,7 @@ class Result:
     truth_increment: np.ndarray | None = None
     scenario: Scenario | None = None
     seed: int = 0
+    record: object | None = None
 
 
 def build_plant(scenario: Scenario, modes=None) -> StateSpace:
@@ -206,7 +209,7 @@ def _run_identifier(f, Y, U, idf) -> History:
                    updates=sum(p.updates for p in parts))
 
 
-def run_scenario(scenario: Scenario, seed: int | None = None) -> Result:
+def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> Result:
     """Run a scenario and score it.
 
     Parameters
@@ -215,6 +218,8 @@ def run_scenario(scenario: Scenario, seed: int | None = None) -> Result:
         From :func:`~equivsys.scenarios.load_scenario`.
     seed : int, optional
         Overrides the scenario's ``seed`` (default 0 when neither is given).
+    progress : callable, optional
+        ``progress(k, N)`` during closed-loop runs (for a progress bar).
 
     Returns
     -------
@@ -230,12 +235,13 @@ def run_scenario(scenario: Scenario, seed: int | None = None) -> Result:
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
-    if scenario.data["kind"] != "identification":
-        raise ScenarioError(
-            f"{scenario.source}: kind: closed-loop scenarios run on the simulation engine, "
-            "which this version does not include yet"
-        )
     seed = int(scenario.data.get("seed", 0) if seed is None else seed)
+    if scenario.data["kind"] == "closed-loop":
+        from equivsys.scenarios.closed_loop import run_closed_loop
+
+        rec, _, metrics = run_closed_loop(scenario, seed, progress)
+        return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
+                      metrics=metrics, scenario=scenario, seed=seed, record=rec)
     rng = np.random.default_rng(seed)
     s = scenario.data["sampling"]
     dt = 1.0 / s["rate_hz"]

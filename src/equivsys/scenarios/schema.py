@@ -96,6 +96,13 @@ SCHEMA: dict[str, Key | Table] = {
             "H": Key("matrix", doc="output matrix (r, n)"),
             "modes": Key("table-list", item=_MODE, doc="modal form (3.26)-(3.28) instead of A/B/H"),
             "x0": Key("vector", doc="initial state (default zero)"),
+            "chain": Key(
+                "table",
+                doc="mass-spring chain {masses, springs, zeta, actuators, sensors} (VI-B)",
+            ),
+            "process_noise_std": Key(
+                "number-or-vector", nonneg=True, doc="white noise added to the held input"
+            ),
         },
         required=True,
         doc="continuous LTI plant",
@@ -158,6 +165,67 @@ SCHEMA: dict[str, Key | Table] = {
             "at_s": Key("vector", nonneg=True, doc="times at which e_p is reported, s"),
         },
         doc="how the run is scored",
+    ),
+    "command": Table(
+        {
+            "type": Key("str", required=True, choices=("pulse", "step", "none"),
+                        doc="eq 6.13 three-level pulse, a step, or no command"),
+            "y_amp": Key("float", positive=True, doc="command amplitude"),
+            "omega": Key("float", positive=True, doc="pulse frequency, rad/s"),
+            "t0": Key("float", nonneg=True, doc="step time, s"),
+        },
+        doc="command of a closed-loop scenario",
+    ),
+    "compensator": Table(
+        {
+            "source": Key("str", required=True, choices=("published", "design"),
+                          doc="published gains K, C, F, or designed with [design]"),
+            "K": Key("matrix", doc="published predictor gain (n, r)"),
+            "C": Key("matrix", doc="published regulator gain (m, n)"),
+            "F": Key("matrix", doc="published feedforward gain (m, r)"),
+            "model_modes": Key("int-list", doc="1-based modes of a truncated design model"),
+        },
+        doc="fixed compensator of a closed-loop scenario (model: the exact discretized plant, "
+            "or the truncated modal model of model_modes)",
+    ),
+    "faults": Key(
+        "table-list",
+        item=Table(
+            {
+                "t": Key("float", required=True, nonneg=True, doc="time, s"),
+                "A": Key("matrix", doc="new dynamics matrix"),
+                "B": Key("matrix", doc="new input matrix"),
+                "B_scale": Key("number-or-vector", doc="actuator effectiveness factor"),
+                "u_min": Key("number-or-vector", doc="lower actuator limit"),
+                "u_max": Key("number-or-vector", doc="upper actuator limit"),
+            }
+        ),
+        doc="scheduled plant changes (taken at sample boundaries)",
+    ),
+    "sensor": Table(
+        {
+            "bias": Key("number-or-vector", doc="constant sensor bias s_b"),
+            "amplitude": Key("number-or-vector", nonneg=True, doc="sinusoidal error s_a"),
+            "omega": Key("float", nonneg=True, doc="sinusoid frequency s_w, rad/s"),
+            "noise_std": Key("number-or-vector", nonneg=True, doc="white measurement noise"),
+        },
+        doc="sensor errors (section VI-C)",
+    ),
+    "integration": Table(
+        {
+            "method": Key("str", choices=("zoh", "rk2"), doc="exact hold or Heun RK2"),
+            "substeps": Key("int", positive=True, doc="RK2 steps per sample"),
+        },
+        doc="how the continuous plant is advanced",
+    ),
+    "merit": Table(
+        {
+            "normalization": Key("str", choices=("y_amp", "2y_amp", "rms", "none"),
+                                 doc="divisor of sigma_c"),
+            "window_s": Key("float", positive=True, doc="sliding window (default: since change)"),
+            "windows": Key("array", doc="[[t0, t1], ...] windows for reported sigma_c, s"),
+        },
+        doc="figures of merit",
     ),
     "reference": Key("table", doc="the thesis's published values, for side-by-side tables"),
     "design": Table(

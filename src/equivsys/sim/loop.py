@@ -1,0 +1,169 @@
+"""The sampled-data loop (spec 03 section 5.2).
+
+At each sample instant t_k, in this order:
+
+1. read the sensor ``y(k)`` (plant output ``H x(t_k)`` plus sensor errors);
+2. form the command ``y_com(k)``;
+3. compute ``u(k)`` from the controller (``control(y_com)`` then, with the input actually
+   applied, ``update(y, u)`` -- or ``step(y, y_com)`` for a controller that offers only
+   that), or take the open-loop input; add any identification excitation;
+4. run the identifier(s) in parallel with ``y(k)`` and the applied ``u(k)``;
+5. update the figures of merit;
+6. hold ``u(k)`` and advance the plant to ``t_(k+1)`` (faults take effect at sample
+   boundaries).
+
+The controller sees only measurements: any object with ``step(y, y_com) -> u`` plugs in
+(the compensator of :mod:`equivsys.design`, or the adaptive controller).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from equivsys.sim.plants import Plant
+from equivsys.sim.sensors import Sensor
+from equivsys.supervise.merit import MeritTracker
+
+__all__ = ["Record", "simulate"]
+
+
+@dataclass
+class Record:
+    """Per-sample log of a closed-loop run.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, s.
+    y : ndarray, shape (N, r)
+        Measured (sensor) outputs.
+    y_plant : ndarray, shape (N, r)
+        Plant outputs ``H x``.
+    y_com : ndarray, shape (N, r)
+        Commands.
+    u : ndarray, shape (N, m)
+        Inputs applied.
+    y_model : ndarray, shape (N, r)
+        The controller's prediction ``H xh(k)`` (NaN when it has none).
+    y_lms : ndarray, shape (N, r)
+        The first identifier's prediction (NaN without identifier).
+    merit : dict of str to ndarray
+        sigma_lms, sigma_i, sigma_c after each sample.
+    events : list of dict
+        Faults and controller events with their times.
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    y_plant: np.ndarray
+    y_com: np.ndarray
+    u: np.ndarray
+    y_model: np.ndarray
+    y_lms: np.ndarray
+    merit: dict = field(default_factory=dict)
+    events: list = field(default_factory=list)
+
+
+def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
+             identifiers=(), merit: MeritTracker | None = None, excitation=None,
+             progress: Callable[[int, int], None] | None = None) -> Record:
+    """Run the sampled-data loop for ``len(command)`` samples.
+
+    Parameters
+    ----------
+    plant : Plant
+        The continuous plant (advanced in place).
+    controller : object or None
+        ``control(y_com)``/``update(y, u)`` (preferred: the estimator then uses the input
+        actually applied) or ``step(y, y_com) -> u``; ``None`` runs open loop.
+    command : array_like, shape (N, r)
+        Commanded outputs (zeros for a regulator or open-loop run).
+    sensor : Sensor, optional
+        Sensor errors (default: perfect sensor).
+    identifiers : sequence
+        Filters with ``update(y, u)``, run in parallel with control.
+    merit : MeritTracker, optional
+        Figures of merit (default: normalized by 1).
+    excitation : array_like, shape (N, m), optional
+        Added to the control (identification pulses) or the open-loop input.
+    progress : callable, optional
+        Called as ``progress(k, N)`` every 1 % of the run.
+
+    Returns
+    -------
+    Record
+        The per-sample log.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from equivsys import StateSpace
+    >>> p = Plant(StateSpace([[-0.5]], [[2.0]], [[1.0]]), 0.2)
+    >>> rec = simulate(p, None, np.zeros((3, 1)), excitation=np.ones((3, 1)))
+    >>> np.round(rec.y.ravel(), 4).tolist()
+    [0.0, 0.3807, 0.7251]
+    """
+    command = np.asarray(command, dtype=float)
+    if command.ndim == 1:
+        command = command[:, None]
+    N = command.shape[0]
+    r, m = plant.r, plant.m
+    if command.shape != (N, r):
+        raise ValueError(f"command: expected shape (N, {r}), got {command.shape}")
+    if excitation is not None:
+        excitation = np.asarray(excitation, dtype=float).reshape(N, m)
+    merit = merit if merit is not None else MeritTracker(1.0, "none")
+    rec = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
+                 y_com=command.copy(), u=np.empty((N, m)), y_model=np.full((N, r), np.nan),
+                 y_lms=np.full((N, r), np.nan),
+                 merit={k: np.empty(N) for k in ("sigma_lms", "sigma_i", "sigma_c")})
+    has_cu = hasattr(controller, "control") and hasattr(controller, "update")
+    every = max(1, N // 100)
+    for k in range(N):
+        t = plant.t
+        yp = plant.output()
+        y = sensor.measure(yp, t) if sensor is not None else yp
+        ycom = command[k]
+        y_model = None
+        if controller is None:
+            u = np.zeros(m) if excitation is None else excitation[k]
+            u_app = plant.saturate(u)
+        else:
+            if hasattr(controller, "y_pred"):
+                y_model = np.asarray(controller.y_pred, dtype=float)
+            if has_cu:
+                u = np.asarray(controller.control(ycom), dtype=float)
+                if excitation is not None:
+                    u = u + excitation[k]
+                u_app = plant.saturate(u)
+                controller.update(y, u_app)
+            else:
+                u = np.asarray(controller.step(y, ycom), dtype=float)
+                if excitation is not None:
+                    u = u + excitation[k]
+                u_app = plant.saturate(u)
+        y_lms = None
+        for i, ident in enumerate(identifiers):
+            pred, _ = ident.update(y, u_app)
+            if i == 0:
+                y_lms = pred
+        merit.update(y, ycom, y_lms, y_model)
+        plant.step(u_app)
+        rec.t[k] = t
+        rec.y[k] = y
+        rec.y_plant[k] = yp
+        rec.u[k] = u_app
+        if y_model is not None:
+            rec.y_model[k] = y_model
+        if y_lms is not None:
+            rec.y_lms[k] = y_lms
+        vals = merit.values()
+        for key in rec.merit:
+            rec.merit[key][k] = vals[key]
+        if progress is not None and (k % every == 0 or k == N - 1):
+            progress(k + 1, N)
+    rec.events = list(plant.events)
+    return rec
