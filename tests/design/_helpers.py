@@ -40,8 +40,16 @@ def design_case(name: str) -> DesignCase:
     Q = None if "Q" not in d else np.array(d["Q"], dtype=float)
     Qu = d.get("Qu")
     return DesignCase(
-        name, np.array(disc.A), np.array(disc.B), np.array(disc.H), dt,
-        d["rho_filter"], d["rho_regulator"], Q, Qu, sc.data.get("reference", {}),
+        name,
+        np.array(disc.A),
+        np.array(disc.B),
+        np.array(disc.H),
+        dt,
+        d["rho_filter"],
+        d["rho_regulator"],
+        Q,
+        Qu,
+        sc.data.get("reference", {}),
     )
 
 

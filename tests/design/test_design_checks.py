@@ -27,7 +27,8 @@ def test_pbh_on_diagonal_systems():
     # a stable uncontrollable mode does not break stabilizability but is found when asked
     assert is_stabilizable(Phi, [[1.0], [0.0], [1.0]])
     np.testing.assert_allclose(
-        uncontrollable_modes(Phi, [[1.0], [0.0], [1.0]], only_unstable=False), [0.5])
+        uncontrollable_modes(Phi, [[1.0], [0.0], [1.0]], only_unstable=False), [0.5]
+    )
     assert not is_detectable(Phi, [[0.0, 1.0, 1.0]])
     np.testing.assert_allclose(unobservable_modes(Phi, [[0.0, 1.0, 1.0]]), [1.2])
 
@@ -90,14 +91,16 @@ def test_closed_loop_matrix_is_the_eq_6_6_6_7_loop():
     np.testing.assert_allclose(M @ np.concatenate([x, xh]), nxt, rtol=1e-13)
     # separation: with the model as plant, eig = eig(Phi - Gamma C) U eig(Phi - K H)
     ev = np.sort_complex(np.linalg.eigvals(M))
-    union = np.sort_complex(np.concatenate([np.linalg.eigvals(Phi - Gamma @ C),
-                                            np.linalg.eigvals(Phi - K @ H)]))
+    union = np.sort_complex(
+        np.concatenate([np.linalg.eigvals(Phi - Gamma @ C), np.linalg.eigvals(Phi - K @ H)])
+    )
     np.testing.assert_allclose(ev, union, atol=1e-8)
     with pytest.raises(ValueError, match="all three"):
         closed_loop_matrix(Phi, Gamma, H, K, C, Phi_plant=Phi)
     with pytest.raises(ValueError, match="Gamma_plant"):
-        closed_loop_matrix(Phi, Gamma, H, K, C, Phi_plant=Phi, Gamma_plant=np.ones((3, 2)),
-                           H_plant=H)
+        closed_loop_matrix(
+            Phi, Gamma, H, K, C, Phi_plant=Phi, Gamma_plant=np.ones((3, 2)), H_plant=H
+        )
 
 
 def test_stability_helpers():

@@ -14,8 +14,9 @@ CASES = ("heli", "dutch")
 
 
 def designed(case):
-    return design_compensator(case.Phi, case.Gamma, case.H, case.rho_filter, case.rho_regulator,
-                              **case.kwargs())
+    return design_compensator(
+        case.Phi, case.Gamma, case.H, case.rho_filter, case.rho_regulator, **case.kwargs()
+    )
 
 
 def one_step_map(comp, Phi, Gamma, H):
@@ -69,7 +70,8 @@ def test_step_is_eq_6_6_and_6_7_with_plus_K(heli):
     u = comp.step(y, yc)
     np.testing.assert_allclose(u, -comp.C @ xh + comp.F @ yc, rtol=1e-15)
     np.testing.assert_allclose(
-        comp.xh, heli.Phi @ xh + heli.Gamma @ u + comp.K @ (y - heli.H @ xh), rtol=1e-14)
+        comp.xh, heli.Phi @ xh + heli.Gamma @ u + comp.K @ (y - heli.H @ xh), rtol=1e-14
+    )
 
 
 def test_control_update_split_equals_step_and_uses_applied_input(dutch):
@@ -128,8 +130,9 @@ def test_with_regulator_keeps_K_and_estimate(dutch):
     new = comp.with_regulator(4 * dutch.rho_regulator)
     np.testing.assert_array_equal(new.K, comp.K)
     np.testing.assert_array_equal(new.xh, comp.xh)
-    ref = design_compensator(dutch.Phi, dutch.Gamma, dutch.H, dutch.rho_filter,
-                             4 * dutch.rho_regulator)
+    ref = design_compensator(
+        dutch.Phi, dutch.Gamma, dutch.H, dutch.rho_filter, 4 * dutch.rho_regulator
+    )
     np.testing.assert_allclose(new.C, ref.C, rtol=1e-12)
     np.testing.assert_allclose(new.F, ref.F, rtol=1e-12)
     assert np.max(np.abs(new.regulator_poles())) < np.max(np.abs(comp.regulator_poles()))

@@ -18,8 +18,9 @@ def test_kalman_gain_satisfies_eqs_5_7_and_5_8(heli):
     K, P = kalman_gain(heli.Phi, heli.H, heli.rho_filter)
     Phi, H, W = heli.Phi, heli.H, heli.rho_filter * np.eye(2)
     # (5.7): K = Phi P H' (R + H P H')^-1
-    np.testing.assert_allclose(K, Phi @ P @ H.T @ np.linalg.inv(np.eye(1) + H @ P @ H.T),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        K, Phi @ P @ H.T @ np.linalg.inv(np.eye(1) + H @ P @ H.T), rtol=1e-12
+    )
     # (5.8) in the printed (Joseph-like) form: P = (Phi - KH) P (Phi - KH)' + K R K' + rho Q
     A = Phi - K @ H
     np.testing.assert_allclose(A @ P @ A.T + K @ K.T + W, P, rtol=1e-10)
@@ -33,8 +34,9 @@ def test_kalman_options_gamma_w_and_R(dutch):
     K, P = kalman_gain(dutch.Phi, dutch.H, 3.0, Gamma_w=Gw, R=2.0)
     X = scipy.linalg.solve_discrete_are(dutch.Phi.T, dutch.H.T, 3.0 * Gw @ Gw.T, 2.0 * np.eye(1))
     np.testing.assert_allclose(P, X, rtol=1e-10)
-    np.testing.assert_allclose(K, dutch.Phi @ X @ dutch.H.T / (2.0 + dutch.H @ X @ dutch.H.T),
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        K, dutch.Phi @ X @ dutch.H.T / (2.0 + dutch.H @ X @ dutch.H.T), rtol=1e-10
+    )
 
 
 def test_kalman_gain_tends_to_limit_with_rho(heli):
@@ -98,8 +100,9 @@ def test_fallback_is_used_and_reported_when_scipy_fails(monkeypatch, heli):
 
 def test_unverified_scipy_solution_is_not_accepted(monkeypatch, heli):
     """A non-stabilizing 'solution' from the primary solver triggers the fallback."""
-    monkeypatch.setattr(riccati_mod.scipy.linalg, "solve_discrete_are",
-                        lambda *a, **k: np.zeros((2, 2)))
+    monkeypatch.setattr(
+        riccati_mod.scipy.linalg, "solve_discrete_are", lambda *a, **k: np.zeros((2, 2))
+    )
     with pytest.warns(RuntimeWarning, match="residual"):
         sol = solve_dare(heli.Phi, heli.Gamma, heli.Q, np.eye(1))
     assert sol.method == "doubling"

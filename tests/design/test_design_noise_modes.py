@@ -42,8 +42,7 @@ def test_unclassified_noise_mode_is_reported_as_uncontrollable(dutch):
     Phi, Gamma, H = augmented(dutch)
     with pytest.raises(UncontrollableModeError, match="not stabilizable") as info:
         design_compensator(Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator)
-    np.testing.assert_allclose(np.sort(np.angle(info.value.eigenvalues)), [-0.15, 0.15],
-                               atol=1e-12)
+    np.testing.assert_allclose(np.sort(np.angle(info.value.eigenvalues)), [-0.15, 0.15], atol=1e-12)
 
 
 def test_noise_mode_is_classified_uncontrollable_by_the_block_measure(dutch):
@@ -55,8 +54,9 @@ def test_noise_mode_is_classified_uncontrollable_by_the_block_measure(dutch):
 
 def test_case_c_noise_states_pad_C_with_zeros(dutch):
     Phi, Gamma, H = augmented(dutch, gamma_n=1e-5)
-    comp = design_compensator(Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator,
-                              noise_states=[2, 3])
+    comp = design_compensator(
+        Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator, noise_states=[2, 3]
+    )
     ref = nominal(dutch)
     np.testing.assert_allclose(comp.C[:, :2], ref.C, rtol=1e-12)
     assert comp.C[0, 2] == 0.0 and comp.C[0, 3] == 0.0
@@ -72,8 +72,9 @@ def test_case_c_noise_states_pad_C_with_zeros(dutch):
 def test_case_c_plant_output_tracks_while_sensor_keeps_the_noise(dutch):
     """Exact noise mode in the plant: the estimator subtracts it, the plant output tracks."""
     Phi, Gamma, H = augmented(dutch)
-    comp = design_compensator(Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator,
-                              noise_states=[2, 3])
+    comp = design_compensator(
+        Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator, noise_states=[2, 3]
+    )
     x = np.array([0.0, 0.0, 0.0, S_A])
     y_com = np.array([0.25])
     plant_y, sensor_y = [], []
@@ -139,8 +140,7 @@ def test_noise_and_disturbance_states_need_block_form(dutch):
 def test_state_index_arguments_are_checked(dutch):
     Phi, Gamma, H = augmented(dutch)
     with pytest.raises(ValueError, match="both"):
-        design_compensator(Phi, Gamma, H, 1e3, 2000.0, noise_states=[2, 3],
-                           disturbance_states=[3])
+        design_compensator(Phi, Gamma, H, 1e3, 2000.0, noise_states=[2, 3], disturbance_states=[3])
     with pytest.raises(ValueError, match="noise_states"):
         design_compensator(Phi, Gamma, H, 1e3, 2000.0, noise_states=[4])
     with pytest.raises(TypeError, match="noise_states"):

@@ -53,8 +53,9 @@ def test_eq_5_22_partition_on_the_dutch_roll(dutch):
     np.testing.assert_allclose(F2.ravel(), [0.25], atol=1e-12)
 
 
-shapes = st.tuples(st.integers(1, 10), st.integers(1, 3), st.integers(1, 3),
-                   st.integers(0, 2**32 - 1))
+shapes = st.tuples(
+    st.integers(1, 10), st.integers(1, 3), st.integers(1, 3), st.integers(0, 2**32 - 1)
+)
 
 
 @settings(max_examples=40, deadline=None)
@@ -72,8 +73,9 @@ def test_r_le_m_steady_state_output_equals_command(d):
     # and the equilibrium equations of 5.17-5.20 hold for x_ss = F1 y, u_ss = F2 y
     F1, F2 = setpoint_partition(Phi, Gamma, H)
     Z = np.vstack([F1, F2])
-    np.testing.assert_allclose(block(Phi, Gamma, H) @ Z, np.vstack([np.zeros((n, r)), np.eye(r)]),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        block(Phi, Gamma, H) @ Z, np.vstack([np.zeros((n, r)), np.eye(r)]), atol=1e-9
+    )
 
 
 @settings(max_examples=30, deadline=None)

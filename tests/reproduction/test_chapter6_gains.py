@@ -23,8 +23,9 @@ def design_from(name):
     dt = 1.0 / sc.data["sampling"]["rate_hz"]
     model = discretize(StateSpace(p["A"], p["B"], p["H"]), dt)
     Q = np.array(d["Q"], dtype=float) if "Q" in d else None
-    comp = design_compensator(model.A, model.B, model.H, d["rho_filter"], d["rho_regulator"],
-                              Q=Q, Qu=d.get("Qu"))
+    comp = design_compensator(
+        model.A, model.B, model.H, d["rho_filter"], d["rho_regulator"], Q=Q, Qu=d.get("Qu")
+    )
     return model, comp, sc.data["reference"], dt
 
 
@@ -156,6 +157,7 @@ def test_dutch_roll_weights_are_narrowly_determined(dutch):
 
     assert rounds(2000.0) and not rounds(1990.0) and not rounds(2010.0)
     np.testing.assert_array_equal(
-        np.round(kalman_gain(model.A, model.H, 1e3).K.ravel(), 3), ref["thesis_K"])
+        np.round(kalman_gain(model.A, model.H, 1e3).K.ravel(), 3), ref["thesis_K"]
+    )
     k = kalman_gain(model.A, model.H, 500.0).K.ravel()
     assert not np.array_equal(np.round(k, 3), ref["thesis_K"])

@@ -58,11 +58,31 @@ CTRL_THRESHOLD = 1e-4
 
 
 class DesignError(ValueError):
-    """A model or weight for which the compensator cannot be designed."""
+    """A model or weight for which the compensator cannot be designed.
+
+    Examples
+    --------
+    >>> issubclass(UncontrollableModeError, DesignError), issubclass(DesignError, ValueError)
+    (True, True)
+    """
 
 
 class UncontrollableModeError(DesignError):
-    """``(Phi, Gamma)`` is not stabilizable; ``.eigenvalues`` holds the offending modes."""
+    """``(Phi, Gamma)`` is not stabilizable; ``.eigenvalues`` holds the offending modes.
+
+    Parameters
+    ----------
+    message : str
+        Explanation naming the modes.
+    eigenvalues : array_like, complex
+        The modes that fail the PBH test.
+
+    Examples
+    --------
+    >>> err = UncontrollableModeError("mode z = 1.1 is uncontrollable", [1.1])
+    >>> err.eigenvalues.tolist()
+    [(1.1+0j)]
+    """
 
     def __init__(self, message: str, eigenvalues=()):
         super().__init__(message)
@@ -70,7 +90,21 @@ class UncontrollableModeError(DesignError):
 
 
 class UndetectableModeError(DesignError):
-    """``(Phi, H)`` (or the state weight) is not detectable; ``.eigenvalues`` lists the modes."""
+    """``(Phi, H)`` (or the state weight) is not detectable; ``.eigenvalues`` lists the modes.
+
+    Parameters
+    ----------
+    message : str
+        Explanation naming the modes.
+    eigenvalues : array_like, complex
+        The modes that fail the PBH test.
+
+    Examples
+    --------
+    >>> err = UndetectableModeError("mode z = 1.1 is undetectable", [1.1])
+    >>> err.eigenvalues.tolist()
+    [(1.1+0j)]
+    """
 
     def __init__(self, message: str, eigenvalues=()):
         super().__init__(message)
@@ -78,11 +112,23 @@ class UndetectableModeError(DesignError):
 
 
 class RiccatiError(DesignError):
-    """Neither ``scipy.linalg.solve_discrete_are`` nor the fallback iteration succeeded."""
+    """Neither ``scipy.linalg.solve_discrete_are`` nor the fallback iteration succeeded.
+
+    Examples
+    --------
+    >>> issubclass(RiccatiError, DesignError)
+    True
+    """
 
 
 class SetpointError(DesignError):
-    """The set-point matrix of eq 5.22 is singular (transmission zero at z = 1)."""
+    """The set-point matrix of eq 5.22 is singular (transmission zero at z = 1).
+
+    Examples
+    --------
+    >>> issubclass(SetpointError, DesignError)
+    True
+    """
 
 
 def _fmt(ev) -> str:
@@ -263,6 +309,12 @@ class ModeControllability:
     pbh : float
         ``min over the block's eigenvalues of sigma_min([lambda I - Phi_i, Gamma_i])``: a
         coordinate-independent version of the same test (zero for an exactly uncontrollable mode).
+
+    Examples
+    --------
+    >>> res = mode_controllability([[0.9, 0.0], [0.0, 0.5]], [[1.0], [0.0]], blocks=[[0], [1]])
+    >>> res[1].states, res[1].max_gamma, res[1].pbh
+    ((1,), 0.0, 0.0)
     """
 
     states: tuple

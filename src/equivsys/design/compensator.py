@@ -215,6 +215,12 @@ class Compensator:
         -------
         ndarray, shape (m,)
             The control ``u(k)``.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.control(1.0).tolist()
+        [0.6]
         """
         return self._F @ self._vec(y_com, self.r, "y_com") - self._C @ self._xh
 
@@ -227,6 +233,13 @@ class Compensator:
             Measured output ``y(k)`` (a scalar when r = 1).
         u : array_like, shape (m,)
             Input actually applied at sample k (after any clipping or added pulses).
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.update(1.0, 0.6)
+        >>> comp.xh.tolist()
+        [0.8]
         """
         y = self._vec(y, self.r, "y")
         u = self._vec(u, self.m, "u")
@@ -247,6 +260,12 @@ class Compensator:
         -------
         ndarray, shape (m,)
             The control ``u(k)`` to hold over the next sample period.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.step(0.0, 1.0).tolist(), comp.xh.tolist()
+        ([0.6], [0.6])
         """
         u = self.control(y_com)
         self.update(y, u)
@@ -259,16 +278,47 @@ class Compensator:
         ----------
         xh0 : array_like, shape (n,), optional
             New state estimate.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.reset([2.0])
+        >>> comp.xh.tolist()
+        [2.0]
         """
         self._xh = np.zeros(self.n) if xh0 is None else as_vector(xh0, "xh0", self.n).copy()
 
     # -- analysis -----------------------------------------------------------------------------
     def regulator_poles(self) -> np.ndarray:
-        """``eig(Phi - Gamma C)``, shape (n,), complex (the closed-loop roots the thesis quotes)."""
+        """Regulator eigenvalues ``eig(Phi - Gamma C)`` (the closed-loop roots the thesis quotes).
+
+        Returns
+        -------
+        ndarray, complex, shape (n,)
+            Eigenvalues in the z plane.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.regulator_poles().real.round(6).tolist()
+        [0.4]
+        """
         return np.linalg.eigvals(self._Phi - self._Gamma @ self._C).astype(complex)
 
     def estimator_poles(self) -> np.ndarray:
-        """``eig(Phi - K H)``, shape (n,), complex."""
+        """Estimator eigenvalues ``eig(Phi - K H)``.
+
+        Returns
+        -------
+        ndarray, complex, shape (n,)
+            Eigenvalues in the z plane.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.estimator_poles().real.round(6).tolist()
+        [0.3]
+        """
         return np.linalg.eigvals(self._Phi - self._K @ self._H).astype(complex)
 
     def closed_loop_poles(self, plant=None) -> np.ndarray:
@@ -285,6 +335,12 @@ class Compensator:
         -------
         ndarray, complex, shape (q + n,)
             Closed-loop eigenvalues.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> np.sort(comp.closed_loop_poles().real).round(6).tolist()
+        [0.3, 0.4]
         """
         kw = {}
         if plant is not None:
@@ -314,6 +370,12 @@ class Compensator:
         -------
         bool
             True when the compensator may be brought on line.
+
+        Examples
+        --------
+        >>> comp = Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6]])
+        >>> comp.is_stable()
+        True
         """
         if not (np.isfinite(margin) and 0.0 <= margin < 1.0):
             raise ValueError(f"margin: expected 0 <= margin < 1, got {margin!r}")
@@ -344,6 +406,13 @@ class Compensator:
         -------
         Compensator
             A new compensator; its estimate starts from this one's ``xh``.
+
+        Examples
+        --------
+        >>> comp = design_compensator([[0.5]], [[1.0]], [[1.0]], 1.0, 1.0)
+        >>> new = comp.with_regulator(100.0)
+        >>> bool(new.C[0, 0] > comp.C[0, 0]), bool(np.all(new.K == comp.K))
+        (True, True)
         """
         rho = as_positive(rho_regulator, "rho_regulator")
         setpoint = self.info.get("setpoint", "pinv")

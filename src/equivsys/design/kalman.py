@@ -48,6 +48,12 @@ class KalmanGain(NamedTuple):
         Predictor gain of eq 5.7.
     P : ndarray, shape (n, n)
         Steady-state covariance of the one-step prediction error (eq 5.8).
+
+    Examples
+    --------
+    >>> K, P = kalman_gain([[0.5]], [[1.0]], 1.0)
+    >>> round(float(K[0, 0]), 6), round(float(P[0, 0]), 6)
+    (0.265564, 1.132782)
     """
 
     K: np.ndarray

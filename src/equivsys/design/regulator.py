@@ -49,6 +49,12 @@ class RegulatorGain(NamedTuple):
         Feedback gain of eq 5.13 (``u = -C x``).
     S : ndarray, shape (n, n)
         Stabilizing solution of eq 5.14 (the value function ``x' S x``).
+
+    Examples
+    --------
+    >>> C, S = regulator_gain([[0.5]], [[1.0]], [[1.0]], 1.0)
+    >>> round(float(C[0, 0]), 6), round(float(S[0, 0]), 6)
+    (0.265564, 1.132782)
     """
 
     C: np.ndarray

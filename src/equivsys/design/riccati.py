@@ -57,6 +57,12 @@ class DareSolution(NamedTuple):
         ``"scipy"`` or ``"doubling"`` (the fallback).
     residual : float
         Relative residual of the returned ``X``.
+
+    Examples
+    --------
+    >>> sol = solve_dare(np.array([[0.5]]), np.array([[1.0]]), np.eye(1), np.eye(1))
+    >>> sol.method, round(float(sol.G[0, 0]), 6)
+    ('scipy', 0.265564)
     """
 
     X: np.ndarray

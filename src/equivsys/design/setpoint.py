@@ -55,6 +55,12 @@ class SetpointPartition(NamedTuple):
         Steady-state state per unit command, ``x_ss = F1 y_com``.
     F2 : ndarray, shape (m, r)
         Steady-state input per unit command, ``u_ss = F2 y_com``.
+
+    Examples
+    --------
+    >>> F1, F2 = setpoint_partition([[0.5]], [[1.0]], [[1.0]])
+    >>> float(F1[0, 0]), float(F2[0, 0])
+    (1.0, 0.5)
     """
 
     F1: np.ndarray
