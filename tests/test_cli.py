@@ -34,3 +34,32 @@ def test_run_bad_scenario_file(tmp_path, capsys):
 def test_reproduce_table_3_2(tmp_path, capsys):
     assert main(["reproduce", "table-3.2", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "table-3.2.md").is_file()
+
+
+def test_interrupted_run_leaves_no_partial_outputs(tmp_path, monkeypatch):
+    """Issue 5: an interrupted run leaves no half-written output files."""
+    import pytest
+
+    import equivsys.report.figures as figures
+
+    def boom(result):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(figures, "identification_figures", boom)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        main(["run", "first-order-demo", "--out", str(out)])
+    assert list(out.iterdir()) == []
+
+
+def test_closed_loop_run_folder_and_reproducibility(tmp_path):
+    """A closed-loop run writes the fixed columns; the same seed gives identical outputs."""
+    out = tmp_path / "sc"
+    assert main(["run", "spacecraft-exact-2", "--out", str(out), "--seed", "5"]) == 0
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert header[:6] == ["t", "y_1", "y_com_1", "u_1", "y_plant_1", "y_sensor_1"]
+    for f in ("summary.json", "response.png", "merit.png"):
+        assert (out / f).is_file()
+    first = (out / "timeseries.csv").read_bytes()
+    assert main(["run", "spacecraft-exact-2", "--out", str(out), "--seed", "5"]) == 0
+    assert (out / "timeseries.csv").read_bytes() == first

@@ -40,13 +40,25 @@ def _cmd_list(args) -> int:
     return 0
 
 
+def _progress_bar(k: int, n: int) -> None:
+    """A one-line progress bar on stderr (only on a terminal)."""
+    if not sys.stderr.isatty():
+        return
+    width = 40
+    done = int(width * k / n)
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {100 * k // n:3d}%")
+    if k == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
 def _cmd_run(args) -> int:
     from equivsys.report.run_output import write_run
     from equivsys.scenarios import ScenarioError, load_scenario, run_scenario
 
     try:
         sc = load_scenario(args.scenario)
-        res = run_scenario(sc, seed=args.seed)
+        res = run_scenario(sc, seed=args.seed, progress=_progress_bar)
     except ScenarioError as exc:
         print(f"equivsys: error: {exc}", file=sys.stderr)
         return 2

@@ -8,7 +8,10 @@ and one PNG per figure.
 from __future__ import annotations
 
 import io
+import os
 import platform
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +101,20 @@ def write_run(result, out: str | Path, figures: bool = True) -> Path:
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    # every file is written into a staging folder first and moved in at the end (summary.json
+    # last), so an interrupted run leaves the folder as it was: no half-written outputs
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out))
+    try:
+        _write_all(result, stage, figures)
+        names = sorted(p.name for p in stage.iterdir() if p.name != "summary.json")
+        for name in names + ["summary.json"]:
+            os.replace(stage / name, out / name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return out
+
+
+def _write_all(result, out: Path, figures: bool) -> None:
     r, m = result.y.shape[1], result.u.shape[1]
     rec = result.record
     if rec is not None:  # closed loop: fixed columns of DESIGN.md, then the extras
@@ -145,4 +162,3 @@ def write_run(result, out: str | Path, figures: bool = True) -> Path:
             atomic_write_bytes(out / f"{name}.png", png)
             summary.setdefault("figures", []).append(f"{name}.png")
     atomic_write_json(out / "summary.json", summary)
-    return out
