@@ -37,6 +37,13 @@ def _cmd_list(args) -> int:
     print("reproductions:")
     for target in REPRODUCTIONS:
         print(f"  {target}{'' if _available(target) else '  (not available in this version)'}")
+    try:
+        studies = importlib.import_module("equivsys.studies")
+        print("studies:")
+        for name in studies.list_studies():
+            print(f"  {name}")
+    except ImportError:
+        pass
     return 0
 
 
@@ -86,6 +93,24 @@ def _cmd_reproduce(args) -> int:
     return status
 
 
+def _cmd_study(args) -> int:
+    try:
+        studies = importlib.import_module("equivsys.studies")
+    except ImportError:
+        print("equivsys: studies are not available in this version", file=sys.stderr)
+        return 2
+    if args.name not in studies.list_studies():
+        print(f"equivsys: unknown study {args.name!r} (available: "
+              f"{', '.join(studies.list_studies())})", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path("results") / f"study-{args.name}"
+    res = studies.run_study(args.name, quick=args.quick, workers=args.workers,
+                            scheduler=args.scheduler, out=out, progress=_progress_bar)
+    print(res.table_text)
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``equivsys`` command.
 
@@ -108,6 +133,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("target", nargs="?", default="all", choices=[*REPRODUCTIONS, "all"])
     rep.add_argument("--out", default="results", help="output folder (default results)")
     rep.set_defaults(func=_cmd_reproduce)
+    st = sub.add_parser("study", help="run a chapter III parameter study")
+    st.add_argument("name")
+    st.add_argument("--quick", action="store_true", help="reduced grid (seconds)")
+    st.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    st.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
+    st.add_argument("--out", help="output folder (default results/study-NAME)")
+    st.set_defaults(func=_cmd_study)
     return p
 
 
