@@ -161,3 +161,19 @@ def test_dutch_roll_weights_are_narrowly_determined(dutch):
     )
     k = kalman_gain(model.A, model.H, 500.0).K.ravel()
     assert not np.array_equal(np.round(k, 3), ref["thesis_K"])
+
+
+@pytest.mark.parametrize(
+    ("which", "rho_below", "rho_from", "digits"),
+    [("heli", 402.0, 403.0, 2), ("dutch", 921.0, 922.0, 3)],
+)
+def test_filter_weight_thresholds(which, rho_below, rho_from, digits, request):
+    """The printed K is the large-rho_K limit to the printed digits (rho_K >= 403 / >= 922)."""
+    model, _, ref, _ = request.getfixturevalue(which)
+
+    def rounded(rho):
+        return np.round(kalman_gain(model.A, model.H, rho).K.ravel(), digits)
+
+    assert not np.array_equal(rounded(rho_below), ref["thesis_K"])
+    for rho in (rho_from, 1e3, 1e6, 1e10):
+        np.testing.assert_array_equal(rounded(rho), ref["thesis_K"])
