@@ -153,3 +153,14 @@ def test_hand_built_compensator_validates_shapes():
         Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2, 0.1]], [[0.1]], [[0.6]])
     with pytest.raises(ValueError, match="F"):
         Compensator([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]], [[0.6, 1.0]])
+
+
+@pytest.mark.parametrize(("g_scale", "h_scale"), [(1e6, 1e-4), (1e-6, 1e4), (1e-8, 1.0)])
+def test_badly_scaled_models_still_design(dutch, g_scale, h_scale):
+    """Input/output scalings over 14 decades: a verified, stable design that tracks a step."""
+    Gamma, H = dutch.Gamma * g_scale, dutch.H * h_scale
+    comp = design_compensator(dutch.Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator)
+    assert comp.is_stable()
+    assert comp.info["filter_solver"] == comp.info["regulator_solver"] == "scipy"
+    Y, _ = simulate_design_loop(comp, dutch.Phi, Gamma, H, 0.25, 4000)
+    assert abs(Y[-1, 0] - 0.25) < 1e-6

@@ -147,3 +147,13 @@ def test_state_index_arguments_are_checked(dutch):
         design_compensator(Phi, Gamma, H, 1e3, 2000.0, noise_states=[2.0, 3.0])
     with pytest.raises(ValueError, match="no regulated states"):
         design_compensator(Phi, Gamma, H, 1e3, 2000.0, noise_states=[0, 1, 2, 3])
+
+
+def test_nearly_uncontrollable_unclassified_mode_designs_but_is_flagged(dutch):
+    """Gamma_n = 1e-5 passes PBH (so the DARE is solved, poles just inside the unit circle),
+    while the VI-C block measure classifies the mode uncontrollable for the supervisor."""
+    Phi, Gamma, H = augmented(dutch, gamma_n=1e-5)
+    comp = design_compensator(Phi, Gamma, H, dutch.rho_filter, dutch.rho_regulator)
+    radius = np.max(np.abs(comp.regulator_poles()))
+    assert 1 - 1e-4 < radius < 1
+    assert uncontrollable_blocks(Phi, Gamma, [[0, 1], [2, 3]]) == [1]
