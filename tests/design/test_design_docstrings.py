@@ -9,7 +9,17 @@ import re
 
 import pytest
 
-MODULES = ["kalman", "regulator", "setpoint", "compensator", "checks", "riccati"]
+MODULES = [
+    "kalman",
+    "regulator",
+    "setpoint",
+    "compensator",
+    "synthesis",
+    "checks",
+    "stability",
+    "errors",
+    "riccati",
+]
 
 
 def public_objects():

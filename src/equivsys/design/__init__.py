@@ -4,10 +4,12 @@
 * :func:`regulator_gain` -- steady-state LQ output regulator (eqs 5.10-5.14), ``regulator``.
 * :func:`setpoint_gain` -- non-zero set-point feedforward ``F = C F1 + F2`` (eqs 5.15-5.30),
   ``setpoint``.
-* :func:`design_compensator` / :class:`Compensator` -- the compensator of eqs 6.6/6.7 (with
-  ``+K``), including the sensor-noise and disturbance modes of section VI-C, ``compensator``.
-* ``checks`` -- stabilizability/detectability (PBH), per-mode controllability, closed-loop
-  stability; the exceptions :class:`DesignError` and subclasses.
+* :class:`Compensator` -- the compensator of eqs 6.6/6.7 (with ``+K``), ``compensator``;
+  :func:`design_compensator` designs one, including the sensor-noise and disturbance modes of
+  section VI-C, ``synthesis``.
+* ``checks`` -- stabilizability/detectability (PBH), per-mode controllability, and (re-exported
+  from ``stability`` and ``errors``) closed-loop stability and the exceptions
+  :class:`DesignError` and subclasses.
 * ``riccati`` -- the DARE solver (scipy, with a documented doubling fallback).
 
 See ``docs/design.md`` for the equations with the thesis's numbers.
@@ -29,11 +31,12 @@ from equivsys.design.checks import (
     uncontrollable_modes,
     unobservable_modes,
 )
-from equivsys.design.compensator import Compensator, design_compensator
+from equivsys.design.compensator import Compensator
 from equivsys.design.kalman import KalmanGain, kalman_gain
 from equivsys.design.regulator import RegulatorGain, regulator_gain
 from equivsys.design.riccati import DareSolution, solve_dare
 from equivsys.design.setpoint import SetpointPartition, setpoint_gain, setpoint_partition
+from equivsys.design.synthesis import design_compensator
 
 __all__ = [
     "Compensator",

@@ -17,8 +17,9 @@ rather than rewriting them):
   ``x(k+1) = Phi_p x + Gamma_p u``, ``u = -C xh``, ``xh(k+1) = Phi xh + Gamma u + K (H_p x - H xh)``
   (eqs 6.6/6.7), i.e. the matrix ``[[Phi_p, -Gamma_p C], [K H_p, Phi - Gamma C - K H]]``.
 
-Exceptions raised by the design package are defined here: :class:`DesignError` (a
-``ValueError``) and its subclasses.
+The closed-loop functions live in :mod:`equivsys.design.stability` and the exceptions
+(:class:`DesignError`, a ``ValueError``, and its subclasses) in :mod:`equivsys.design.errors`;
+both are re-exported here so that callers need only this module.
 """
 
 from __future__ import annotations
@@ -29,6 +30,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from equivsys.design._validate import as_matrix, as_square, system_matrices
+from equivsys.design.errors import (
+    DesignError,
+    RiccatiError,
+    SetpointError,
+    UncontrollableModeError,
+    UndetectableModeError,
+)
+from equivsys.design.stability import closed_loop_matrix, is_schur_stable, spectral_radius
 
 __all__ = [
     "DesignError",
@@ -55,80 +64,6 @@ PBH_TOL = 1e-7
 UNIT_MARGIN = 1e-9
 #: Default control-influence threshold of section VI-C (normalized units).
 CTRL_THRESHOLD = 1e-4
-
-
-class DesignError(ValueError):
-    """A model or weight for which the compensator cannot be designed.
-
-    Examples
-    --------
-    >>> issubclass(UncontrollableModeError, DesignError), issubclass(DesignError, ValueError)
-    (True, True)
-    """
-
-
-class UncontrollableModeError(DesignError):
-    """``(Phi, Gamma)`` is not stabilizable; ``.eigenvalues`` holds the offending modes.
-
-    Parameters
-    ----------
-    message : str
-        Explanation naming the modes.
-    eigenvalues : array_like, complex
-        The modes that fail the PBH test.
-
-    Examples
-    --------
-    >>> err = UncontrollableModeError("mode z = 1.1 is uncontrollable", [1.1])
-    >>> err.eigenvalues.tolist()
-    [(1.1+0j)]
-    """
-
-    def __init__(self, message: str, eigenvalues=()):
-        super().__init__(message)
-        self.eigenvalues = np.asarray(eigenvalues, dtype=complex)
-
-
-class UndetectableModeError(DesignError):
-    """``(Phi, H)`` (or the state weight) is not detectable; ``.eigenvalues`` lists the modes.
-
-    Parameters
-    ----------
-    message : str
-        Explanation naming the modes.
-    eigenvalues : array_like, complex
-        The modes that fail the PBH test.
-
-    Examples
-    --------
-    >>> err = UndetectableModeError("mode z = 1.1 is undetectable", [1.1])
-    >>> err.eigenvalues.tolist()
-    [(1.1+0j)]
-    """
-
-    def __init__(self, message: str, eigenvalues=()):
-        super().__init__(message)
-        self.eigenvalues = np.asarray(eigenvalues, dtype=complex)
-
-
-class RiccatiError(DesignError):
-    """Neither ``scipy.linalg.solve_discrete_are`` nor the fallback iteration succeeded.
-
-    Examples
-    --------
-    >>> issubclass(RiccatiError, DesignError)
-    True
-    """
-
-
-class SetpointError(DesignError):
-    """The set-point matrix of eq 5.22 is singular (transmission zero at z = 1).
-
-    Examples
-    --------
-    >>> issubclass(SetpointError, DesignError)
-    True
-    """
 
 
 def _fmt(ev) -> str:
@@ -445,93 +380,3 @@ def uncontrollable_blocks(
     res = mode_controllability(Phi, Gamma, blocks)
     key = "pbh" if measure == "pbh" else "max_gamma"
     return [i for i, r in enumerate(res) if getattr(r, key) < threshold]
-
-
-def closed_loop_matrix(
-    Phi, Gamma, H, K, C, *, Phi_plant=None, Gamma_plant=None, H_plant=None
-) -> np.ndarray:
-    """State matrix of plant plus compensator (eqs 6.6/6.7), state ``[x; xh]``.
-
-    Parameters
-    ----------
-    Phi, Gamma, H : array_like
-        The compensator's model, shapes (n, n), (n, m), (r, n).
-    K : array_like, shape (n, r)
-        Predictor gain.
-    C : array_like, shape (m, n)
-        Regulator gain.
-    Phi_plant, Gamma_plant, H_plant : array_like, optional
-        The discrete plant, shapes (q, q), (q, m), (r, q); default: the model itself.
-
-    Returns
-    -------
-    ndarray, shape (q + n, q + n)
-        ``[[Phi_p, -Gamma_p C], [K H_p, Phi - Gamma C - K H]]``.
-
-    Examples
-    --------
-    >>> M = closed_loop_matrix([[0.5]], [[1.0]], [[1.0]], [[0.2]], [[0.1]])
-    >>> np.round(np.sort(np.linalg.eigvals(M).real), 6).tolist()
-    [0.3, 0.4]
-    """
-    Phi, Gamma, H = system_matrices(Phi, Gamma, H)
-    n, m, r = Phi.shape[0], Gamma.shape[1], H.shape[0]
-    K = as_matrix(K, "K", (n, r))
-    C = as_matrix(C, "C", (m, n))
-    if Phi_plant is None and Gamma_plant is None and H_plant is None:
-        Pp, Gp, Hp = Phi, Gamma, H
-    else:
-        if Phi_plant is None or Gamma_plant is None or H_plant is None:
-            raise ValueError("Phi_plant, Gamma_plant, H_plant: give all three or none")
-        Pp, Gp, Hp = system_matrices(Phi_plant, Gamma_plant, H_plant)
-        if Gp.shape[1] != m:
-            raise ValueError(f"Gamma_plant: expected {m} inputs like Gamma, got {Gp.shape[1]}")
-        if Hp.shape[0] != r:
-            raise ValueError(f"H_plant: expected {r} outputs like H, got {Hp.shape[0]}")
-    return np.block([[Pp, -Gp @ C], [K @ Hp, Phi - Gamma @ C - K @ H]])
-
-
-def spectral_radius(M) -> float:
-    """Largest eigenvalue modulus of a square matrix.
-
-    Parameters
-    ----------
-    M : array_like, shape (n, n)
-        Square matrix.
-
-    Returns
-    -------
-    float
-        ``max |eig(M)|``.
-
-    Examples
-    --------
-    >>> spectral_radius([[0.5, 1.0], [0.0, -0.8]])
-    0.8
-    """
-    return float(np.max(np.abs(np.linalg.eigvals(as_square(M, "M")))))
-
-
-def is_schur_stable(M, *, margin: float = 0.0) -> bool:
-    """True when every eigenvalue of ``M`` satisfies ``|z| < 1 - margin`` (discrete stability).
-
-    Parameters
-    ----------
-    M : array_like, shape (n, n)
-        Closed-loop state matrix.
-    margin : float
-        Required distance inside the unit circle (>= 0).
-
-    Returns
-    -------
-    bool
-        Stability of ``x(k+1) = M x(k)``.
-
-    Examples
-    --------
-    >>> is_schur_stable([[0.99]]), is_schur_stable([[1.0]])
-    (True, False)
-    """
-    if not (np.isfinite(margin) and 0.0 <= margin < 1.0):
-        raise ValueError(f"margin: expected 0 <= margin < 1, got {margin!r}")
-    return spectral_radius(M) < 1.0 - margin
