@@ -305,7 +305,17 @@ def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y
     m["rms_plant_error"] = float(np.sqrt(np.mean(np.sum(e_plant**2, axis=1))))
     m["rms_sensor_error"] = float(np.sqrt(np.mean(np.sum((rec.y_com - rec.y) ** 2, axis=1))))
     for t0, t1 in scenario.data.get("merit", {}).get("windows", []):
-        m[f"sigma_c_{t0:g}_{t1:g}s"] = sig((rec.t >= t0) & (rec.t < t1))
+        w = (rec.t >= t0) & (rec.t < t1)
+        tag = f"{t0:g}_{t1:g}s"
+        m[f"sigma_c_{tag}"] = sig(w)
+        if w.any():
+            pulses = w & np.any(rec.y_com != 0, axis=1)
+            m[f"rms_plant_error_{tag}"] = float(np.sqrt(np.mean(np.sum(e_plant[w] ** 2, 1))))
+            m[f"rms_sensor_error_{tag}"] = float(np.sqrt(np.mean(np.sum(
+                (rec.y_com[w] - rec.y[w]) ** 2, 1))))
+            if pulses.any():
+                m[f"offset_plant_{tag}"] = float(np.mean(-e_plant[pulses]))
+                m[f"offset_sensor_{tag}"] = float(np.mean(rec.y[pulses] - rec.y_com[pulses]))
     d = discretize(ss, dt)
     poles = closed_loop_poles(d.A, d.B, d.H, comp)
     m["closed_loop_max_abs_z"] = float(np.max(np.abs(poles)))
