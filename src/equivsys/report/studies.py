@@ -54,7 +54,7 @@ def plot_study(result, path) -> Path:
     n = len(spec.panels)
     fig, axes = plt.subplots(n, 1, figsize=(7.0, 3.0 + 2.2 * n), sharex=True, squeeze=False)
     styles = ["-o", "--s", ":^", "-.v"]
-    for ax, (ylabel, metrics) in zip(axes[:, 0], spec.panels):
+    for ax, (ylabel, metrics) in zip(axes[:, 0], spec.panels, strict=False):
         for gi, g in enumerate(groups):
             sel = [r for r in rows if spec.group is None or r.get(spec.group) == g]
             sel = sorted(sel, key=lambda r: r[spec.x])

@@ -121,7 +121,7 @@ def run_batches(batches: list[list], *, workers: int = 1, scheduler: str | None 
             from dask.distributed import as_completed as dask_completed
         except ImportError as exc:  # pragma: no cover - dask is a test extra
             raise ValueError("scheduler: dask[distributed] is not installed") from exc
-        with Client(scheduler, set_as_default=False) as client:
+        with Client(scheduler) as client:
             futures = client.map(_cases.evaluate_batch, batches, pure=False)
             for fut in dask_completed(futures):
                 done(fut.result())

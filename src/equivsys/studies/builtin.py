@@ -92,7 +92,7 @@ def _check_mu_falling(rows):
     first, _, _ = _mu_threshold(rows, "eq-unit")
     limit = first / 2 if first else math.inf
     pts = [(mu, ep) for mu, ep in _curve(rows, "mu", "ep", variant="eq-unit") if mu < limit]
-    rises = [(a, b) for (a, ea), (b, eb) in zip(pts, pts[1:]) if eb > ea + 0.01]
+    rises = [(a, b) for (a, ea), (b, eb) in zip(pts, pts[1:], strict=False) if eb > ea + 0.01]
     drop = pts[0][1] - pts[-1][1] if len(pts) > 1 else 0.0
     ours = (f"e_p {_fmt(pts[0][1])} % at mu = {_fmt(pts[0][0])} -> {_fmt(pts[-1][1])} % at "
             f"mu = {_fmt(pts[-1][0])}; rises > .01 point: {len(rises)}")
@@ -237,8 +237,8 @@ def _check_fs(rows):
     ep = dict(pts)
     slow = pts[0]
     mid = [(f, e) for f, e in pts if 5 <= f <= 30]
-    mid_irregular = any(b > a for (_, a), (_, b) in zip(mid, mid[1:])) and \
-        any(b < a for (_, a), (_, b) in zip(mid, mid[1:]))
+    mid_irregular = any(b > a for (_, a), (_, b) in zip(mid, mid[1:], strict=False)) and \
+        any(b < a for (_, a), (_, b) in zip(mid, mid[1:], strict=False))
     fast_min = min(e for f, e in pts if 20 <= f < pts[-1][0]) if len(pts) > 2 else math.nan
     fastest = pts[-1]
     ours = (f"eq-raw: {_fmt(slow[1])} % at {_fmt(slow[0])} Hz, 5-30 Hz "
@@ -348,7 +348,7 @@ def _check_zeta_den(rows):
 
 def _check_zeta_num(rows):
     pts = [(z, r, d) for (z, r), (_, d) in zip(_curve(rows, "zeta1", "ep_num"),
-                                               _curve(rows, "zeta1", "ep_den"))
+                                               _curve(rows, "zeta1", "ep_den"), strict=False)
            if math.isfinite(r)]
     below = [z for z, n, d in pts if n < d]
     return (f"numerator e_p {_fmt(pts[0][1])} % at zeta = {_fmt(pts[0][0])} -> "
@@ -405,7 +405,7 @@ def _check_phase30(rows):
 def _check_gain(rows):
     pts = [(o, g, e) for (o, g), (_, e) in zip(
         _curve(rows, "omega", "gain_db", variant="mu=.05 sampled"),
-        _curve(rows, "omega", "rms_error", variant="mu=.05 sampled"))]
+        _curve(rows, "omega", "rms_error", variant="mu=.05 sampled"), strict=False)]
     flat = [o for o, g, _ in pts if abs(g) <= 1.0]
     return (f"mu=.05: |gain| <= 1 dB at {len(flat)}/{len(pts)} frequencies; RMS error "
             f"{', '.join(f'{_fmt(e)}@{_fmt(o)}' for o, _, e in pts)}"), None
@@ -540,18 +540,21 @@ def _summ_npar(rows):
         if not rs:
             continue
         ok = [r for r in rs if not r["diverged"]]
-        mean = (lambda k: sum(r[k] for r in ok) / len(ok)) if ok else (lambda k: math.nan)
-        out.append({"plant": plant, "n_params": rs[0]["n_params"], "seeds": len(rs),
-                    "ep_den": mean("ep_den"), "ep_num_lms": mean("ep_num_lms"),
-                    "ep_num_ls": mean("ep_num_ls")})
+        means = {k: (sum(r[k] for r in ok) / len(ok) if ok else math.nan)
+                 for k in ("ep_den", "ep_num_lms", "ep_num_ls")}
+        out.append({"plant": plant, "n_params": rs[0]["n_params"], "seeds": len(rs), **means})
     return sorted(out, key=lambda s: s["n_params"])
+
+
+def _rising(v):
+    return all(b >= a for a, b in zip(v, v[1:], strict=False))
 
 
 def _check_npar_mono(data):
     _, s = data
     den = [x["ep_den"] for x in s]
     num = [x["ep_num_lms"] for x in s]
-    mono = all(b >= a for a, b in zip(num, num[1:])) and all(b >= a for a, b in zip(den, den[1:]))
+    mono = _rising(num) and _rising(den)
     return (f"n + nrm = {[x['n_params'] for x in s]}: denominator "
             f"{[_fmt(v) for v in den]} %, LMS numerator {[_fmt(v) for v in num]} %"), mono
 

@@ -177,6 +177,8 @@ class StudyResult:
         Setup, results and findings as printed by ``equivsys study``.
     figure_path : Path, optional
         The PNG written.
+    extra : dict
+        Free-form additions (e.g. timings from a caller); not written.
     """
 
     study: Study
@@ -393,9 +395,10 @@ def table_text(res: StudyResult) -> str:
         table = res.rows
     widths = [max(len(c), *(len(_cell(r[c])) for r in table)) for c in cols]
     lines.append("results:")
-    lines.append("  " + "  ".join(c.rjust(w) for c, w in zip(cols, widths)))
+    lines.append("  " + "  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=False)))
     for r in table:
-        lines.append("  " + "  ".join(_cell(r[c]).rjust(w) for c, w in zip(cols, widths)))
+        cells = (_cell(r[c]).rjust(w) for c, w in zip(cols, widths, strict=False))
+        lines.append("  " + "  ".join(cells))
     lines.append("findings (ours beside the thesis's):")
     for f in res.findings:
         verdict = {True: "holds", False: "does not hold", None: "undecided"}[f["holds"]]

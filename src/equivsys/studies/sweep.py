@@ -147,12 +147,12 @@ class Sweep:
             return list(self._cache)
         names = list(self.axes)
         lists = [list(self.axes[n]) for n in names]
-        points = itertools.product(*lists) if self.mode == "grid" else zip(*lists)
+        points = itertools.product(*lists) if self.mode == "grid" else zip(*lists, strict=False)
         out = []
         for point in points:
             for s in range(self.seeds):
                 values, params = {}, dict(self.base)
-                for name, v in zip(names, point):
+                for name, v in zip(names, point, strict=False):
                     shown, merged = _axis_value(name, v)
                     values[name] = shown
                     params.update(merged)

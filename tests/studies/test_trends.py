@@ -1,0 +1,109 @@
+"""Asserted chapter III trends on the quick grids (spec 01 section 10.2/10.4; Figs III-5..III-13).
+
+Each test re-derives its criterion from the rows (not only the study's own verdict) under the
+setup the spec's reference findings name.
+"""
+
+import math
+
+import pytest
+
+from equivsys.studies import get_study, run_study
+
+
+@pytest.fixture(scope="module")
+def quick():
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = run_study(name, quick=True, workers=1)
+        return cache[name]
+
+    return get
+
+
+def curve(res, x, y, **where):
+    return sorted((r[x], r[y]) for r in res.rows if all(r[k] == v for k, v in where.items()))
+
+
+def test_step_size_diverges_near_08_and_error_falls_below(quick):
+    res = quick("step-size")
+    div = curve(res, "mu", "diverged", variant="eq-unit")
+    first = min(mu for mu, d in div if d)
+    assert 0.5 <= first <= 1.2
+    assert all(d for mu, d in div if mu >= first)
+    assert all(not d for mu, d in div if mu < first)
+    below = [(mu, e) for mu, e in curve(res, "mu", "ep", variant="eq-unit") if mu < first / 2]
+    assert len(below) >= 5
+    for (_, e0), (_, e1) in zip(below, below[1:], strict=False):
+        assert e1 <= e0 + 0.01
+    assert below[0][1] - below[-1][1] > 1.0
+    assert [f["holds"] for f in res.findings if f["kind"] == "asserted"] == [True, True]
+
+
+def test_frequency_minimum_near_half_rad_per_s(quick):
+    res = quick("frequency")
+    pts = dict(curve(res, "omega", "ep", variant="out-unit"))
+    best = min(pts, key=pts.get)
+    assert 0.35 <= best <= 0.7
+    assert pts[1.0] > 5 * pts[best] and pts[0.1] > 5 * pts[best]
+    assert res.findings[0]["kind"] == "asserted" and res.findings[0]["holds"] is True
+
+
+def test_plant_a_error_grows_beyond_minus_1_5_all_variants(quick):
+    res = quick("plant-a")
+    variants = {r["variant"] for r in res.rows}
+    assert variants == {"eq-raw", "eq-unit", "out-raw", "out-unit"}
+    for v in variants:
+        e = dict(curve(res, "a", "ep", variant=v))
+        assert e[-1.0] < e[-1.5] < e[-2.0], v
+        assert e[-2.0] >= 2 * e[-1.0] and e[-2.0] >= 5.0, v
+
+
+def test_plant_b_output_error_varies_little(quick):
+    res = quick("plant-b")
+    for v in ("out-unit", "out-raw"):
+        es = [e for b, e in curve(res, "b", "ep", variant=v) if 1.0 <= b <= 4.0]
+        assert len(es) == 4 and max(es) <= 2.5, v
+
+
+def test_phase_gain_phase_within_15_deg_to_20_rad_s(quick):
+    res = quick("phase-gain")
+    assert res.study.sweep.base["mu"] == 0.05 and res.study.sweep.base["hold"] == "sampled"
+    pts = [(o, p) for o, p in curve(res, "omega", "phase_deg") if o <= 20.0]
+    assert max(o for o, _ in pts) == 20.0
+    assert all(math.isfinite(p) and abs(p) <= 15.0 for _, p in pts)
+
+
+def test_promoted_amplitude_and_sample_rate(quick):
+    amp = quick("amplitude")
+    d = dict(curve(amp, "u_amp", "diverged", variant="eq-raw"))
+    assert not any(d[a] for a in d if a <= 3.0) and d[6.0] == 1
+    e = dict(curve(amp, "u_amp", "ep", variant="eq-raw"))
+    assert e[0.25] > 5 * min(v for v in e.values() if math.isfinite(v))
+    fs = dict(curve(quick("sample-rate"), "rate_hz", "ep", variant="eq-raw"))
+    assert fs[2.0] == max(fs.values())                     # too slow: the worst
+    mid = [fs[f] for f in (5.0, 10.0, 15.0, 20.0)]
+    assert mid[1] > mid[0] and mid[2] < mid[1]             # irregular between 5 and 30 Hz
+    assert min(fs[20.0], fs[40.0]) < fs[80.0] < fs[2.0]    # too fast: a mild loss
+
+
+@pytest.mark.parametrize("name", ["damping", "unmodelled-mode", "phase-margin", "n-parameters"])
+def test_reported_studies_show_ours_beside_the_thesis(quick, name):
+    res = quick(name)
+    assert {f["kind"] for f in res.findings} == {"reported"}
+    text = res.table_text
+    assert "[reported] thesis:" in text and "ours:" in text and "base setup:" in text
+    for key in ("mu", "regressor", "normalization"):
+        if key in res.study.sweep.base:
+            assert f"{key:14s} = {res.study.sweep.base[key]}" in text
+
+
+def test_every_study_states_its_base_setup():
+    for name in ("step-size", "amplitude", "frequency", "sample-rate", "plant-a", "plant-b",
+                 "damping", "unmodelled-mode", "n-parameters"):
+        base = get_study(name).sweep.base
+        for key in ("regressor", "normalization", "mu", "duration_s", "rate_hz", "u_amp"):
+            assert key in base, (name, key)
+        assert ("alpha0" in base) or ("init_error" in base) or ("prior_scale" in base), name
