@@ -237,9 +237,14 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> 
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     seed = int(scenario.data.get("seed", 0) if seed is None else seed)
     if scenario.data["kind"] == "closed-loop":
-        from equivsys.scenarios.closed_loop import run_closed_loop
+        if "supervisor" in scenario.data:
+            from equivsys.scenarios.adaptive import run_adaptive
 
-        rec, _, metrics = run_closed_loop(scenario, seed, progress)
+            rec, _, metrics = run_adaptive(scenario, seed, progress)
+        else:
+            from equivsys.scenarios.closed_loop import run_closed_loop
+
+            rec, _, metrics = run_closed_loop(scenario, seed, progress)
         return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
                       metrics=metrics, scenario=scenario, seed=seed, record=rec)
     rng = np.random.default_rng(seed)

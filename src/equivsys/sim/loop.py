@@ -86,7 +86,8 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
     identifiers : sequence
         Filters with ``update(y, u)``, run in parallel with control.
     merit : MeritTracker, optional
-        Figures of merit (default: normalized by 1).
+        Figures of merit (default: the controller's own ``merit``, read only, when it has
+        one; else a new tracker normalized by 1).
     excitation : array_like, shape (N, m), optional
         Added to the control (identification pulses) or the open-loop input.
     progress : callable, optional
@@ -115,7 +116,9 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
         raise ValueError(f"command: expected shape (N, {r}), got {command.shape}")
     if excitation is not None:
         excitation = np.asarray(excitation, dtype=float).reshape(N, m)
-    merit = merit if merit is not None else MeritTracker(1.0, "none")
+    own_merit = merit is not None or not hasattr(controller, "merit")
+    if merit is None:  # an adaptive controller keeps its own figures of merit: read them only
+        merit = controller.merit if not own_merit else MeritTracker(1.0, "none")
     rec = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
                  y_com=command.copy(), u=np.empty((N, m)), y_model=np.full((N, r), np.nan),
                  y_lms=np.full((N, r), np.nan),
@@ -145,12 +148,13 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
                 if excitation is not None:
                     u = u + excitation[k]
                 u_app = plant.saturate(u)
-        y_lms = None
+        y_lms = getattr(controller, "last_prediction", None)
         for i, ident in enumerate(identifiers):
             pred, _ = ident.update(y, u_app)
             if i == 0:
                 y_lms = pred
-        merit.update(y, ycom, y_lms, y_model)
+        if own_merit:
+            merit.update(y, ycom, y_lms, y_model)
         plant.step(u_app)
         rec.t[k] = t
         rec.y[k] = y

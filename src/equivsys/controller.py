@@ -1,0 +1,394 @@
+"""AdaptiveController: identifier + supervisor + compensator, one sample at a time.
+
+The system of figures I-9 and V-2: a recursive identifier runs every sample in parallel with a
+fixed compensator; a supervisor looks at the figures of merit at its decision instants and,
+only when its rules say so, realizes a new model and installs a new compensator (spec 02
+sections 7.4-8.5, spec 03 section 1). Identification results never reach the control path
+between installs.
+
+The controller knows no simulator: a plant reaches it only as measurements ``y(k)``; the
+simulator's loop and a real rig drive the same :meth:`AdaptiveController.step`. A non-finite
+measurement is not fed to the identifier: that sample's identification is skipped, the
+estimator runs on its own prediction, and the sample is counted and recorded as an event.
+
+Model updates (``[adaptive] update``):
+
+* ``"gamma"`` (VI-A): the denominator is known and held; Gamma is re-estimated from the
+  identified numerator with Phi and H known (:func:`~equivsys.supervise.assembly.
+  gamma_from_numerator`), so the design weights stay in the original coordinates.
+* ``"increment"`` (VI-B, VI-C): IMLMS identifies one new mode over the current model's
+  denominator; the mode is split off by partial fractions, realized alone and appended as a
+  modal block (possibly classified as sensor noise).
+* ``"realize"`` (the LMS comparison of VI-B): the whole identified model is realized.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from equivsys.design import Compensator, design_compensator
+from equivsys.identify import IMLMS, NumeratorWindow
+from equivsys.models import ArmaModel
+from equivsys.supervise.assembly import (
+    Block,
+    ModalModel,
+    gamma_from_numerator,
+    realize_block,
+    split_increment,
+)
+from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, pole_zero_issues
+from equivsys.supervise.config import SupervisorConfig, SupervisorState
+from equivsys.supervise.merit import MeritTracker
+from equivsys.supervise.model_building import model_building_decision
+from equivsys.supervise.restructure import restructure_decision
+
+__all__ = ["AdaptiveController"]
+
+
+def _poles_json(p) -> list[list[float]]:
+    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(p).ravel()]
+
+
+class AdaptiveController:
+    """Identifier + supervisor + compensator behind one ``step(y, y_com) -> u``.
+
+    Parameters
+    ----------
+    model : ModalModel
+        Initial design model (the known part, in modal blocks).
+    compensator : Compensator
+        Initial compensator on that model.
+    identifier : LMS or IMLMS
+        The recursive identifier (run every sample).
+    supervisor : SupervisorConfig
+        Decision logic and thresholds.
+    design : dict
+        Design weights: ``rho_filter``, ``rho_regulator`` and optionally ``Q``, ``Qu``.
+    dt : float
+        Sample period, s.
+    y_amp : float
+        Command amplitude (sigma_c normalization).
+    update : {"gamma", "increment", "realize"}
+        How a model update is formed (module docstring).
+    merit_normalization : str
+        sigma_c divisor (:class:`~equivsys.supervise.merit.MeritTracker`).
+    numerator : {"adaptive", "batch-ls"}
+        Numerator from the filter or by batch least squares over a sliding window.
+    window : tuple of int
+        ``(min_samples, max_samples)`` of the batch-LS window (chapter VI: 400, 1000).
+    imlms_options : dict, optional
+        Options for the IMLMS restarted after each added mode (``p``, ``mu_alpha``,
+        ``mu_beta``, ``alpha0``, ``y_scale``, ``u_scale``).
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import load_scenario
+    >>> ctl = AdaptiveController.from_config(load_scenario("helicopter-failure-batch-ls"))
+    >>> u = ctl.step([0.0], [0.25]); u.shape
+    (1,)
+    """
+
+    def __init__(self, model: ModalModel, compensator: Compensator, identifier,
+                 supervisor: SupervisorConfig, design: dict, dt: float, y_amp: float = 1.0, *,
+                 update: str = "gamma", merit_normalization: str = "y_amp",
+                 numerator: str = "adaptive", window=(400, 1000), imlms_options=None):
+        if update not in ("gamma", "increment", "realize"):
+            raise ValueError(f"update: expected gamma, increment or realize, got {update!r}")
+        if numerator not in ("adaptive", "batch-ls"):
+            raise ValueError(f"numerator: expected adaptive or batch-ls, got {numerator!r}")
+        self.model = model
+        self.compensator = compensator
+        self.identifier = identifier
+        self.cfg = supervisor
+        self.design = dict(design)
+        self.dt = float(dt)
+        self.update_kind = update
+        self.numerator = numerator
+        self.imlms_options = dict(imlms_options or {})
+        self.merit = MeritTracker(y_amp, merit_normalization)
+        self.k = 0
+        self.events: list[dict] = []
+        self.skipped = 0
+        self.changes = 0
+        self.rho = float(self.design.get("rho_regulator", 1.0))
+        self.Q = None if self.design.get("Q") is None else np.asarray(self.design["Q"], float)
+        ticks = max(1, int(round(self.cfg.decision_interval_s / self.dt)))
+        self._every = ticks
+        self._conv = ConvergenceMonitor(max(1, int(round(self.cfg.convergence_window_s
+                                                         / (ticks * self.dt)))),
+                                        self.cfg.convergence_tol)
+        self._div = DivergenceMonitor(self.cfg.sigma_lms_div,
+                                      max(1, int(round(self.cfg.t_div_s / (ticks * self.dt)))))
+        self._window = (NumeratorWindow(compensator.r, compensator.m,
+                                        history=max(model.n, 1) + 4, min_samples=window[0],
+                                        max_samples=window[1])
+                        if numerator == "batch-ls" else None)
+        self._ident0 = identifier.state_dict()
+        self._armed = self.cfg.failure_at_s < 0
+        self._t_mod = self.cfg.start_s
+        self._sigma_i_prev = float("inf")
+        self._modes_added = 0
+        self._skipping = False
+        self.last_prediction = None
+        self.trace: dict[str, list] = {"t": [], "sigma_c": [], "sigma_i": [], "sigma_lms": [],
+                                       "theta": [], "b11": []}
+
+    # -- construction from a scenario -------------------------------------------------------
+    @classmethod
+    def from_config(cls, scenario) -> AdaptiveController:
+        """Build from a scenario (or its data dict), as the simulator does.
+
+        Parameters
+        ----------
+        scenario : Scenario or dict
+            A closed-loop scenario with ``[adaptive]``, ``[supervisor]``, ``[identifier]``,
+            ``[design]`` and ``[compensator]`` tables.
+
+        Returns
+        -------
+        AdaptiveController
+            Ready to :meth:`step`.
+        """
+        from equivsys.scenarios.adaptive import controller_from_scenario
+
+        return controller_from_scenario(scenario)
+
+    # -- per sample ---------------------------------------------------------------------------
+    @property
+    def y_pred(self) -> np.ndarray:
+        """The compensator's prediction ``H xh(k)`` of the next measurement."""
+        return self.compensator.y_pred
+
+    def step(self, y, y_com) -> np.ndarray:
+        """One sample: control, estimator update, identification, merit, decisions.
+
+        Parameters
+        ----------
+        y : array_like, shape (r,)
+            Measurement ``y(k)`` (non-finite entries mark a bad sample).
+        y_com : array_like, shape (r,)
+            Command ``y_com(k)``.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            Control ``u(k)`` to hold until the next sample.
+        """
+        comp = self.compensator
+        y = np.asarray(y, dtype=float).reshape(comp.r)
+        y_com = np.asarray(y_com, dtype=float).reshape(comp.r)
+        t = self.k * self.dt
+        y_model = comp.y_pred
+        u = comp.control(y_com)
+        if np.all(np.isfinite(y)):
+            comp.update(y, u)
+            pred, _ = self.identifier.update(y, u)
+            self.last_prediction = pred
+            if self._window is not None:
+                self._window.append(y, u)
+            self.merit.update(y, y_com, pred, y_model)
+            self._skipping = False
+        else:
+            comp.update(y_model, u)  # innovation zero: the estimator runs on its prediction
+            self.skipped += 1
+            if not self._skipping:
+                self.events.append({"t": t, "k": self.k, "kind": "skip-sample",
+                                    "rule": "non-finite measurement"})
+            self._skipping = True
+        if self.cfg.failure_at_s >= 0 and not self._armed and t >= self.cfg.failure_at_s:
+            self._armed = True
+            self._t_mod = t
+            self.merit.reset()
+            self.events.append({"t": t, "k": self.k, "kind": "failure-flagged",
+                                "rule": "failure detected (given)"})
+        if self.cfg.logic != "none" and self.k % self._every == 0:
+            self._decide(t)
+        self.k += 1
+        return u
+
+    # -- supervisor -------------------------------------------------------------------------
+    def _theta(self) -> np.ndarray:
+        return np.concatenate([np.ravel(self.identifier.alpha), np.ravel(self.identifier.beta)])
+
+    def _beta(self, alpha_full, n_beta) -> np.ndarray:
+        if self._window is not None and self._window.ready:
+            return self._window.estimate(alpha_full, n_beta)
+        return self.identifier.beta
+
+    def _decide(self, t: float) -> None:
+        vals = self.merit.values()
+        ys = float(np.max(getattr(self.identifier, "_ysr", [1.0])))
+        theta = self._theta()
+        self._conv.push(theta)
+        diverging = self._div.update(vals["sigma_lms"] / ys, theta)
+        tr = self.trace
+        tr["t"].append(t)
+        for key in ("sigma_c", "sigma_i", "sigma_lms"):
+            tr[key].append(vals[key])
+        tr["theta"].append(theta)
+        tr["b11"].append(self._b11() if self.update_kind == "gamma" else np.nan)
+        st = SupervisorState(t=t, t_mod=self._t_mod, sigma_c=vals["sigma_c"],
+                             sigma_i=vals["sigma_i"], sigma_i_prev=self._sigma_i_prev,
+                             sigma_lms=vals["sigma_lms"] / ys, converged=self._conv.converged(),
+                             diverging=diverging, modes_added=self._modes_added,
+                             changes=self.changes, armed=self._armed)
+        fn = restructure_decision if self.cfg.logic == "restructure" else model_building_decision
+        action, rule = fn(st, self.cfg)
+        if action in ("none", "wait"):
+            return
+        ev = {"t": t, "k": self.k, "kind": action, "rule": rule, "sigma_c": vals["sigma_c"],
+              "sigma_i": vals["sigma_i"], "sigma_lms": vals["sigma_lms"] / ys}
+        if action == "reinit-identifier":
+            self.identifier.load_state_dict(self._ident0)
+            self._conv.reset()
+            self._div.reset()
+            self.events.append(ev)
+            return
+        try:
+            new, model = self._new_compensator(action)
+        except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
+            ev.update(kind="rejected", rule=f"{action}: {exc}")
+            self.events.append(ev)
+            self._t_mod = t  # wait again before the next attempt
+            return
+        if new is None:
+            self.events.append(ev)
+            return
+        self._install(new, model, action, st)
+        ev.update(order=int(self.compensator.n),
+                  poles=_poles_json(np.linalg.eigvals(self.compensator.Phi)),
+                  regulator_poles=_poles_json(self.compensator.regulator_poles()))
+        ev.update({k: v for k, v in getattr(self, "_last_info", {}).items()})
+        self.events.append(ev)
+
+    def _b11(self) -> float:
+        from equivsys.supervise.assembly import continuous_input_matrix
+
+        A_c = self.design.get("A_continuous")
+        if A_c is None:
+            return float("nan")
+        Phi, _, H = self.model.assemble()
+        G = gamma_from_numerator(Phi, H, self.identifier.beta)
+        return float(continuous_input_matrix(A_c, G, self.dt)[0, 0])
+
+    def _design(self, Phi, Gamma, H, noise=None, rho=None, Q=None) -> Compensator:
+        d = self.design
+        comp = design_compensator(Phi, Gamma, H, d["rho_filter"], rho or self.rho,
+                                  Q=Q, Qu=d.get("Qu"), noise_states=noise or None)
+        if np.max(np.abs(comp.regulator_poles())) >= 1.0 or np.max(
+                np.abs(comp.estimator_poles())) >= 1.0:
+            raise ValueError("designed loop is not stable on its model")
+        return comp
+
+    def _new_compensator(self, action: str):
+        self._last_info = {}
+        if action == "redesign-regulator":
+            self.rho *= self.cfg.g_rho
+            Q = None if self.Q is None else self.Q * self.cfg.g_rho ** (self.changes + 1)
+            return self.compensator.with_regulator(self.rho, Q=Q, Qu=self.design.get("Qu")), None
+        if action == "update-model" and self.update_kind == "gamma":
+            Phi, _, H = self.model.assemble()
+            beta = self._beta(self.model.alpha(), self.identifier.n_beta)
+            issues = pole_zero_issues(ArmaModel(self.model.alpha(), beta),
+                                      zero_max=self.cfg.zero_max)
+            self._check_issues(issues)
+            G = gamma_from_numerator(Phi, H, beta)
+            model = ModalModel([Block(Phi, G, H, "identified Gamma", known=True)], self.dt)
+            self._last_info = {"b11": self._b11_from(G)}
+            return self._design(Phi, G, H, Q=self.Q), model
+        if action == "update-model":  # whole-model realization
+            from equivsys.realize import realize
+
+            f = self.identifier
+            mdl = ArmaModel(f.alpha, self._beta(f.alpha, f.n_beta), dt=self.dt)
+            self._check_issues(pole_zero_issues(mdl, zero_max=self.cfg.zero_max))
+            res = realize(mdl)
+            model = ModalModel([Block(res.A, res.B, res.H, "LMS whole model")], self.dt)
+            self._last_info = {"identified_poles": _poles_json(mdl.poles())}
+            return self._design(res.A, res.B, res.H), model
+        if action == "add-mode":
+            f = self.identifier
+            a_known, a_inc = f.known_alpha, f.alpha
+            full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
+            issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
+            self._check_issues(issues)
+            _, M_mode = split_increment(full, a_known, a_inc)
+            block = realize_block(a_inc, M_mode, self.dt)
+            influence = float(np.max(np.abs(M_mode)))
+            block.label = f"mode {self.model.n_blocks + 1} (IMLMS)"
+            block.info["control_influence"] = influence
+            block.noise = self.cfg.classify_noise and influence < self.cfg.controllability_tol
+            model = self.model.copy()
+            model.add(block)
+            Phi, G, H = model.assemble()
+            self._last_info = {"identified_poles": _poles_json(np.roots(np.r_[1.0, -a_inc])),
+                               "control_influence": influence, "noise": bool(block.noise)}
+            return self._design(Phi, G, H, noise=model.noise_states()), model
+        if action == "remove-mode":
+            model = self.model.copy()
+            model.remove_last()
+            Phi, G, H = model.assemble()
+            return self._design(Phi, G, H, noise=model.noise_states()), model
+        return None, None
+
+    def _b11_from(self, G) -> float:
+        from equivsys.supervise.assembly import continuous_input_matrix
+
+        A_c = self.design.get("A_continuous")
+        return float("nan") if A_c is None else float(
+            continuous_input_matrix(A_c, G, self.dt)[0, 0])
+
+    def _check_issues(self, issues: list[str]) -> None:
+        if not issues:
+            return
+        if self.cfg.pole_zero == "reject":
+            raise ValueError("pole/zero check: " + "; ".join(issues))
+        if self.cfg.pole_zero == "record":
+            self._last_info["pole_zero_issues"] = issues
+
+    def _install(self, new: Compensator, model: ModalModel | None, action: str,
+                 st: SupervisorState) -> None:
+        old = self.compensator
+        if model is not None:
+            if model.n == old.n and action in ("update-model",) and self.update_kind == "gamma":
+                new.reset(old.xh)
+            elif model.n > old.n:  # blocks appended: keep the retained estimates
+                new.reset(np.concatenate([old.xh, np.zeros(model.n - old.n)]))
+            elif model.n < old.n:
+                new.reset(old.xh[: model.n])
+            if action in ("add-mode", "remove-mode", "update-model"):
+                self._sigma_i_prev = st.sigma_i
+            self.model = model
+        else:
+            new.reset(old.xh)
+        self.compensator = new
+        self.changes += 1
+        self._t_mod = st.t
+        self.merit.reset()
+        self._conv.reset()
+        if action == "add-mode":
+            self._modes_added += 1
+            self._restart_imlms()
+        elif action == "remove-mode":
+            self._modes_added -= 1
+            self._restart_imlms()
+
+    def _restart_imlms(self) -> None:
+        f = self.identifier
+        if not isinstance(f, IMLMS):
+            return
+        o = self.imlms_options
+        known = self.model.alpha()
+        p = o.get("p", f.p)
+        n_beta = known.size + p
+        self.identifier = IMLMS(known, p, f.m, f.r, o.get("mu_alpha", 0.0),
+                                o.get("mu_beta", 0.0), n_beta=n_beta,
+                                regressor=f.regressor, y_scale=o.get("y_scale", 1.0),
+                                u_scale=o.get("u_scale", 1.0), alpha0=o.get("alpha0"),
+                                dt=self.dt)
+        self._ident0 = self.identifier.state_dict()
+        if self._window is not None:
+            self._window = NumeratorWindow(f.r, f.m, history=n_beta + 4,
+                                           min_samples=self._window.min_samples,
+                                           max_samples=self._window.max_samples)
+

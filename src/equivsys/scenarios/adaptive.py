@@ -1,0 +1,180 @@
+"""Adaptive closed-loop scenarios: an :class:`~equivsys.AdaptiveController` from a scenario.
+
+The scenario's ``[adaptive]`` table says how models are updated, ``[supervisor]`` holds the
+thresholds of :class:`~equivsys.supervise.config.SupervisorConfig`, ``[identifier]`` the filter
+and ``[design]`` the weights; the initial compensator and the known part of the model come from
+``[compensator]`` (published gains or a design on ``model_modes``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from equivsys.controller import AdaptiveController
+from equivsys.identify import IMLMS, LMS
+from equivsys.models import discretize, theoretical_arma
+from equivsys.scenarios.closed_loop import (
+    build_command,
+    build_compensator,
+    continuous_plant,
+    plant_modes,
+    score,
+)
+from equivsys.scenarios.loader import Scenario, ScenarioError
+from equivsys.sim.loop import simulate
+from equivsys.sim.plants import Fault, Plant, modal_plant
+from equivsys.sim.sensors import Sensor
+from equivsys.sim.signals import sample_times
+from equivsys.supervise.assembly import Block, ModalModel
+from equivsys.supervise.config import SupervisorConfig
+
+__all__ = ["controller_from_scenario", "initial_model", "run_adaptive"]
+
+
+def initial_model(scenario: Scenario) -> ModalModel:
+    """The known part of the design model, one block per known mode (or the whole plant).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated scenario.
+
+    Returns
+    -------
+    ModalModel
+        Discrete blocks at the scenario's sample period.
+    """
+    dt = 1.0 / scenario.data["sampling"]["rate_hz"]
+    modes = scenario.data.get("compensator", {}).get("model_modes")
+    if modes:
+        md = plant_modes(scenario)
+        blocks = []
+        for i in modes:
+            d = discretize(modal_plant([md[i - 1]]), dt)
+            label = "rigid body" if md[i - 1]["omega"] == 0 else f"mode {i} (exact)"
+            blocks.append(Block(np.array(d.A), np.array(d.B), np.array(d.H), label, known=True))
+        return ModalModel(blocks, dt)
+    d = discretize(continuous_plant(scenario), dt)
+    return ModalModel([Block(np.array(d.A), np.array(d.B), np.array(d.H), "nominal model",
+                             known=True)], dt)
+
+
+def controller_from_scenario(scenario) -> AdaptiveController:
+    """Build the scenario's adaptive controller (the same object the simulator drives).
+
+    Parameters
+    ----------
+    scenario : Scenario or dict
+        Closed-loop scenario with ``[adaptive]`` and ``[supervisor]`` tables.
+
+    Returns
+    -------
+    AdaptiveController
+        With its initial compensator installed.
+    """
+    if isinstance(scenario, dict):
+        from equivsys.scenarios.loader import validate
+
+        scenario = validate(scenario)
+    d = scenario.data
+    src = scenario.source
+    if "adaptive" not in d or "supervisor" not in d:
+        raise ScenarioError(f"{src}: adaptive, supervisor: required for an adaptive controller")
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    ad = d["adaptive"]
+    try:
+        sup = SupervisorConfig.from_dict(d["supervisor"])
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{src}: {exc}") from exc
+    model = initial_model(scenario)
+    comp = build_compensator(scenario)
+    idf = dict(d.get("identifier", {}))
+    update = ad.get("update", "gamma")
+    Phi, G, H = model.assemble()
+    r, m = H.shape[0], G.shape[1]
+    common = dict(regressor=idf.get("regressor", "equation-error"),
+                  normalization=idf.get("normalization", "consistent"),
+                  y_scale=idf.get("y_scale", 1.0), u_scale=idf.get("u_scale", 1.0), dt=dt)
+    mu = idf.get("mu", 0.005)
+    try:
+        if update == "gamma":
+            from equivsys.models import StateSpace
+
+            nominal = theoretical_arma(StateSpace(Phi, G, H, dt=dt))
+            mu_a = 0.0 if ad.get("hold_denominator", True) else idf.get("mu_alpha", mu)
+            ident = LMS(nominal.n, m, r, mu, mu_alpha=mu_a, mu_beta=idf.get("mu_beta", mu),
+                        alpha0=nominal.alpha, beta0=nominal.beta, **common)
+        elif update == "increment":
+            known = model.alpha()
+            p = idf.get("p", 2)
+            ident = IMLMS(known, p, m, r, idf.get("mu_alpha", mu), idf.get("mu_beta", mu),
+                          n_beta=known.size + p, alpha0=idf.get("alpha0"), **common)
+        else:
+            n = idf.get("n", 2 * len(plant_modes(scenario)))
+            ident = LMS(n, m, r, mu, mu_alpha=idf.get("mu_alpha"), mu_beta=idf.get("mu_beta"),
+                        alpha0=idf.get("alpha0"), beta0=idf.get("beta0"), **common)
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{src}: identifier: {exc}") from exc
+    design = dict(d.get("design", {}))
+    if update == "gamma" and "modes" not in d["plant"] and "chain" not in d["plant"]:
+        design["A_continuous"] = np.asarray(continuous_plant(scenario).A)
+    cmd = d.get("command", {})
+    mcfg = d.get("merit", {})
+    imlms_opts = {k: idf[k] for k in ("p", "mu_alpha", "mu_beta", "alpha0", "y_scale",
+                                      "u_scale") if k in idf}
+    return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
+                              update=update, merit_normalization=mcfg.get("normalization",
+                                                                          "y_amp"),
+                              numerator=ad.get("numerator", "adaptive"),
+                              window=(ad.get("window_min", 400), ad.get("window_max", 1000)),
+                              imlms_options=imlms_opts)
+
+
+def run_adaptive(scenario: Scenario, seed: int, progress=None):
+    """Run an adaptive scenario: the sampled-data loop driving an AdaptiveController.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated closed-loop scenario with ``[adaptive]`` and ``[supervisor]``.
+    seed : int
+        Seed (independent child streams for plant and sensor noise).
+    progress : callable, optional
+        ``progress(k, N)``.
+
+    Returns
+    -------
+    record : Record
+        The per-sample log (with the controller's events).
+    controller : AdaptiveController
+        The controller after the run (its ``trace`` holds the decision-tick history).
+    metrics : dict
+        As :func:`~equivsys.scenarios.closed_loop.score`, plus the number of changes and
+        skipped samples.
+    """
+    d = scenario.data
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
+    ss = continuous_plant(scenario)
+    plant_rng, sensor_rng = (np.random.default_rng(s)
+                             for s in np.random.SeedSequence(seed).spawn(2))
+    integ = d.get("integration", {})
+    faults = [Fault(t=f["t"], A=f.get("A"), B=f.get("B"), B_scale=f.get("B_scale"),
+                    u_min=f.get("u_min"), u_max=f.get("u_max")) for f in d.get("faults", [])]
+    plant = Plant(ss, dt, x0=d["plant"].get("x0"), method=integ.get("method", "zoh"),
+                  substeps=integ.get("substeps", 1), faults=faults,
+                  process_noise_std=d["plant"].get("process_noise_std", 0.0), rng=plant_rng)
+    sen = d.get("sensor", {})
+    sensor = Sensor(ss.r, sen.get("bias", 0.0), sen.get("amplitude", 0.0), sen.get("omega", 0.0),
+                    sen.get("noise_std", 0.0), rng=sensor_rng)
+    ctl = controller_from_scenario(scenario)
+    command = build_command(scenario, t, ss.r)
+    rec = simulate(plant, ctl, command, sensor=sensor, progress=progress)
+    rec.events = sorted(rec.events + ctl.events, key=lambda e: e["t"])
+    cmd = d.get("command", {})
+    metrics = score(scenario, rec, ctl.compensator, ss, dt, cmd.get("y_amp", 1.0),
+                    d.get("merit", {}).get("normalization", "y_amp"))
+    metrics["changes"] = ctl.changes
+    metrics["skipped_samples"] = ctl.skipped
+    metrics["final_order"] = int(ctl.compensator.n)
+    return rec, ctl, metrics

@@ -1,0 +1,187 @@
+"""Supervisor configuration and state shared by the logic of figures V-3 and V-4.
+
+The decision functions live in :mod:`~equivsys.supervise.restructure` (fig V-3) and
+:mod:`~equivsys.supervise.model_building` (fig V-4).
+
+Both are pure functions of a :class:`SupervisorState` snapshot (figures of merit, timers,
+convergence and divergence flags) and a :class:`SupervisorConfig`; they return the name of the
+action and the rule that fired. The controller carries the action out. All gates are plain
+numbers, so a compiled loop can evaluate them between decisions.
+
+Figure V-3 (restructurable control, fixed model order)::
+
+    if diverging:                       reinitialize the identifier
+    if t - t_mod < T_wait:              wait
+    if sigma_c <= goal:                 nothing
+    if sigma_I <= sigma_I_max:          redesign the regulator only
+    if not converged:                   wait
+    else:                               update the model -> realize -> design -> install
+
+Figure V-4 (model building, one mode at a time)::
+
+    if t - t_mod < T_wait:              wait
+    if sigma_c <= goal:                 nothing
+    if sigma_I > g_I * sigma_I_prev:    remove the last mode
+    elif sigma_I <= sigma_I_max:        redesign the regulator only
+    elif modes < n_max and converged:   add the IMLMS mode -> realize -> design -> install
+    else:                               wait
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+__all__ = ["SupervisorConfig", "SupervisorState", "ACTIONS"]
+
+ACTIONS = ("none", "wait", "reinit-identifier", "redesign-regulator", "update-model",
+           "add-mode", "remove-mode")
+
+
+@dataclass
+class SupervisorConfig:
+    """Thresholds and timers of the supervisor (spec 02 section 8.1 defaults).
+
+    Parameters
+    ----------
+    logic : {"restructure", "model-building", "none"}
+        Figure V-3, figure V-4, or no adaptation.
+    decision_interval_s : float
+        Time between decisions (0: every sample).
+    wait_s : float
+        ``T_wait`` after a failure or a modification (VI-A: 50 s).
+    sigma_c_goal : float
+        Command-following goal (10 %).
+    sigma_i_max : float
+        sigma_I below which the model counts as adequate ("sigma_I small").
+    sigma_lms_conv : float
+        sigma_LMS above which the identifier has not converged (1e-1 normalized).
+    sigma_lms_div : float
+        sigma_LMS above which (for ``t_div_s``) the identifier is diverging.
+    t_div_s : float
+        ``T_div``.
+    g_rho : float
+        Factor on rho_C for "redesign the regulator only".
+    g_i : float
+        Growth of sigma_I that counts as "much larger" (remove the last mode).
+    n_max : int
+        Maximum number of identified modes to add.
+    n_min : int
+        Minimum number of blocks before the regulator is closed.
+    max_changes : int
+        Maximum number of model updates / redesigns (VI-A: 5).
+    convergence_window_s : float
+        ``T_c`` of the parameter rate-of-change test.
+    convergence_tol : float
+        Relative change that counts as converged.
+    use_convergence : bool
+        Require the rate-of-change test (else sigma_LMS alone).
+    pole_zero : {"reject", "record", "off"}
+        What a failed pole/zero check does.
+    zero_max : float
+        Zeros beyond this radius fail the check.
+    controllability_tol : float
+        Control influence below which an added mode is classified as uncontrollable.
+    classify_noise : bool
+        Treat uncontrollable added modes as sensor noise (VI-C case c).
+    failure_at_s : float
+        Time a failure is flagged (VI-A: 25 s; the thesis assumes it is sensed); negative:
+        none.
+    start_s : float
+        No decision before this time (the first ``T_wait`` runs from here when no failure is
+        flagged).
+    """
+
+    logic: str = "none"
+    decision_interval_s: float = 1.0
+    wait_s: float = 50.0
+    sigma_c_goal: float = 0.10
+    sigma_i_max: float = 0.0
+    sigma_lms_conv: float = 0.1
+    sigma_lms_div: float = 10.0
+    t_div_s: float = 5.0
+    g_rho: float = 2.0
+    g_i: float = 1.2
+    n_max: int = 2
+    n_min: int = 1
+    max_changes: int = 5
+    convergence_window_s: float = 10.0
+    convergence_tol: float = 0.02
+    use_convergence: bool = True
+    pole_zero: str = "reject"
+    zero_max: float = 3.0
+    controllability_tol: float = 1e-4
+    classify_noise: bool = False
+    failure_at_s: float = -1.0
+    start_s: float = 0.0
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SupervisorConfig:
+        """Build from a scenario's ``[supervisor]`` table (unknown keys are errors).
+
+        Parameters
+        ----------
+        d : dict
+            Key-value pairs named like the fields.
+
+        Returns
+        -------
+        SupervisorConfig
+            The configuration.
+        """
+        names = {f.name for f in fields(cls)}
+        bad = set(d) - names
+        if bad:
+            raise ValueError(f"supervisor: unknown keys {sorted(bad)}")
+        cfg = cls(**d)
+        if cfg.logic not in ("restructure", "model-building", "none"):
+            raise ValueError(f"supervisor.logic: expected restructure, model-building or none, "
+                             f"got {cfg.logic!r}")
+        if cfg.pole_zero not in ("reject", "record", "off"):
+            raise ValueError(f"supervisor.pole_zero: expected reject, record or off, "
+                             f"got {cfg.pole_zero!r}")
+        return cfg
+
+
+@dataclass
+class SupervisorState:
+    """What the logic looks at, at one decision instant.
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+    t_mod : float
+        Time of the last modification (or of the failure flag).
+    sigma_c : float
+        Normalized command-following error since the last change.
+    sigma_i : float
+        Compensator-model prediction error.
+    sigma_i_prev : float
+        sigma_I just before the last model change (inf at start).
+    sigma_lms : float
+        Identifier prediction error (normalized units).
+    converged : bool
+        Parameter rate-of-change test passed.
+    diverging : bool
+        Divergence declared.
+    modes_added : int
+        Identified modes in the model.
+    changes : int
+        Model updates and redesigns so far.
+    armed : bool
+        Adaptation enabled (after a failure flag, or from the start).
+    """
+
+    t: float
+    t_mod: float
+    sigma_c: float
+    sigma_i: float
+    sigma_i_prev: float
+    sigma_lms: float
+    converged: bool
+    diverging: bool
+    modes_added: int
+    changes: int
+    armed: bool
+
+
