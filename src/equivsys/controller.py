@@ -240,6 +240,7 @@ class AdaptiveController:
               "sigma_i": vals["sigma_i"], "sigma_lms": vals["sigma_lms"] / ys}
         if action == "reinit-identifier":
             self.identifier.load_state_dict(self._ident0)
+            self.merit.sigma_lms.reset()  # judge the restarted filter on its own errors
             self._conv.reset()
             self._div.reset()
             self.events.append(ev)
