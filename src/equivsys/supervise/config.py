@@ -48,7 +48,10 @@ class SupervisorConfig:
     decision_interval_s : float
         Time between decisions (0: every sample).
     wait_s : float
-        ``T_wait`` after a failure or a modification (VI-A: 50 s).
+        ``T_wait`` after a failure flag, or from ``start_s`` (VI-A: 50 s).
+    rewait_s : float
+        Wait after each later modification (negative: the same as ``wait_s``). VI-A keeps
+        updating "as the identification improves" after the first install.
     sigma_c_goal : float
         Command-following goal (10 %).
     sigma_i_max : float
@@ -94,6 +97,7 @@ class SupervisorConfig:
     logic: str = "none"
     decision_interval_s: float = 1.0
     wait_s: float = 50.0
+    rewait_s: float = -1.0
     sigma_c_goal: float = 0.10
     sigma_i_max: float = 0.0
     sigma_lms_conv: float = 0.1

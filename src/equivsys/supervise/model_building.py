@@ -37,7 +37,8 @@ def model_building_decision(s: SupervisorState, c: SupervisorConfig) -> tuple[st
         return "none", "not started"
     if s.diverging:
         return "reinit-identifier", "identifier diverging"
-    if s.t - s.t_mod < c.wait_s:
+    wait = c.wait_s if (s.changes == 0 or c.rewait_s < 0) else c.rewait_s
+    if s.t - s.t_mod < wait:
         return "wait", "time since last modification too short"
     if s.sigma_c <= c.sigma_c_goal:
         return "none", "sigma_c goal met"
