@@ -1,5 +1,7 @@
 """Local process pool and a real Dask LocalCluster give results identical to in-process runs."""
 
+import json
+
 import pytest
 
 from equivsys.cli import main
@@ -25,4 +27,5 @@ def test_dask_local_cluster_matches_local(tmp_path, capsys):
     assert "[asserted]" in capsys.readouterr().out
     assert (tmp_path / "dask/results.csv").read_bytes() == \
         (tmp_path / "local/results.csv").read_bytes()
-    assert len(local.rows) == len(list((tmp_path / "dask/cases").glob("*.json")))
+    stored = [json.loads(p.read_text()) for p in (tmp_path / "dask/cases").glob("*.json")]
+    assert sum(len(s["cases"]) for s in stored) == len(local.rows)

@@ -1,5 +1,6 @@
 """A study killed partway and rerun computes only the missing cases; results.csv is identical."""
 
+import json
 import os
 import signal
 import subprocess
@@ -42,10 +43,11 @@ def test_killed_run_resumes_to_identical_results(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     assert not (part / "results.csv").exists()
     done = sorted(part.joinpath("cases").glob("*.json"))
-    assert 1 <= len(done) < total
+    n_done = sum(len(json.loads(p.read_text())["cases"]) for p in done)
+    assert 1 <= n_done < total
     before = {p.name: p.read_bytes() for p in done}
     res = run_study("step-size", quick=True, workers=1, out=part)
-    assert (res.reused, res.computed) == (len(done), total - len(done))
+    assert (res.reused, res.computed) == (n_done, total - n_done)
     assert {p.name: p.read_bytes() for p in done} == before
     assert (part / "results.csv").read_bytes() == (tmp_path / "full/results.csv").read_bytes()
     assert full.rows == res.rows
@@ -55,7 +57,9 @@ def test_corrupt_case_file_is_recomputed(tmp_path):
     run_study("plant-b", quick=True, workers=1, out=tmp_path)
     ref = (tmp_path / "results.csv").read_bytes()
     victim = sorted((tmp_path / "cases").glob("*.json"))[0]
+    n_lost = len(json.loads(victim.read_text())["cases"])
     victim.write_text("{ truncated")
     res = run_study("plant-b", quick=True, workers=1, out=tmp_path)
-    assert res.computed == 1 and res.reused == get_study("plant-b").quick.size - 1
+    assert n_lost >= 1 and res.computed == n_lost
+    assert res.reused == get_study("plant-b").quick.size - n_lost
     assert (tmp_path / "results.csv").read_bytes() == ref

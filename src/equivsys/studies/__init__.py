@@ -77,8 +77,9 @@ def run_study(name: str | Study, *, quick: bool = False, workers: int | None = N
         Address of a Dask distributed scheduler (``tcp://HOST:PORT``); cases are submitted there
         (its workers need equivsys installed). Results are identical to the local backend.
     out : path-like, optional
-        Output folder. Per-case results go to ``out/cases/KEY.json`` as they finish; a rerun
-        with the same folder computes only the missing cases. Without ``out`` nothing is
+        Output folder. Case results go to ``out/cases/`` as each batch finishes (one small
+        JSON file per batch, written atomically); a rerun with the same folder computes only
+        the missing cases. Without ``out`` nothing is
         written.
     progress : callable, optional
         ``progress(k, n)``: k of n cases done.

@@ -7,6 +7,7 @@ scheduler address is given.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -14,6 +15,12 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from equivsys.studies import cases as _cases
 
 __all__ = ["run_batches", "make_batches", "default_workers"]
+
+#: Thread-pool variables set to 1 in the worker processes: several processes each running a
+#: multi-threaded BLAS on the small matrices of a case oversubscribe the cores (measured: two
+#: forked workers ran 3x slower than one process).
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "NUMBA_NUM_THREADS")
 
 
 def default_workers() -> int:
@@ -85,8 +92,9 @@ def run_batches(batches: list[list], *, workers: int = 1, scheduler: str | None 
         Dask distributed scheduler address (``tcp://HOST:PORT``); the batches are submitted
         to that cluster (whose workers must have equivsys installed).
     on_result : callable, optional
-        ``on_result(key, metrics)``, called in this process as each batch completes (used to
-        write each case's result at once, which makes a study resumable).
+        ``on_result(pairs)`` with the ``(key, metrics)`` pairs of each batch, called in this
+        process as the batch completes (used to store the results at once, which makes a
+        study resumable).
 
     Returns
     -------
@@ -105,10 +113,9 @@ def run_batches(batches: list[list], *, workers: int = 1, scheduler: str | None 
     out: dict = {}
 
     def done(pairs):
-        for key, metrics in pairs:
-            out[key] = metrics
-            if on_result is not None:
-                on_result(key, metrics)
+        out.update(pairs)
+        if on_result is not None:
+            on_result(pairs)
 
     if not batches:
         return out
@@ -130,13 +137,24 @@ def run_batches(batches: list[list], *, workers: int = 1, scheduler: str | None 
         for b in batches:
             done(_cases.evaluate_batch(b))
         return out
-    with ProcessPoolExecutor(max_workers=min(workers, len(batches))) as pool:
-        futs = [pool.submit(_cases.evaluate_batch, b) for b in batches]
-        try:
-            for fut in as_completed(futs):
-                done(fut.result())
-        except BaseException:
-            for f in futs:
-                f.cancel()
-            raise
+    # fresh interpreters (spawn) with single-threaded BLAS; the environment is restored after
+    saved = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update({k: "1" for k in THREAD_VARS})
+    try:
+        with ProcessPoolExecutor(max_workers=min(workers, len(batches)),
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            futs = [pool.submit(_cases.evaluate_batch, b) for b in batches]
+            try:
+                for fut in as_completed(futs):
+                    done(fut.result())
+            except BaseException:
+                for f in futs:
+                    f.cancel()
+                raise
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     return out

@@ -5,10 +5,12 @@ grids), the thesis's findings as :class:`Finding` objects (each either ``"assert
 suite checks it on the quick grid -- or ``"reported"`` -- shown beside the thesis's statement
 only), and a :class:`PlotSpec` for the figure.
 
-:func:`run_study` evaluates the cases that have no result yet in ``out/cases/`` (one small JSON
-file per case, written atomically as soon as its batch returns), so an interrupted run rerun
-with the same output folder computes only the missing cases; ``results.csv`` is then rebuilt
-from the case files in sweep order and is identical to that of an uninterrupted run.
+:func:`run_study` evaluates the cases that have no result yet in ``out/cases/`` (a small JSON
+file per finished batch of cases -- each case's key, parameters and metrics -- written atomically
+as soon as the batch returns), so an interrupted run rerun with the same output folder computes
+only the missing cases; ``results.csv`` is then rebuilt from the stored cases in sweep order and
+is identical to that of an uninterrupted run (floats are written with ``repr``, which JSON
+round-trips exactly).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from pathlib import Path
 
 from equivsys.report.io import atomic_write_json, atomic_write_text
 from equivsys.studies.backends import default_workers, make_batches, run_batches
-from equivsys.studies.sweep import Case, Sweep
+from equivsys.studies.sweep import Sweep
 
 __all__ = ["Study", "Finding", "PlotSpec", "StudyResult", "execute", "format_value"]
 
@@ -237,21 +239,20 @@ def format_value(v) -> str:
     return s
 
 
-def _case_file(out: Path, key: str) -> Path:
-    return out / "cases" / f"{key}.json"
-
-
-def _load_case(out: Path, case: Case, study: str):
-    path = _case_file(out, case.key)
-    if not path.exists():
-        return None
-    try:
-        rec = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None  # unreadable: recompute
-    if rec.get("key") != case.key or rec.get("params") != case.params:
-        return None
-    return rec.get("metrics")
+def _load_store(out: Path) -> dict:
+    """key -> (params, metrics) of every result file under ``out/cases`` (unreadable: skipped)."""
+    found = {}
+    folder = out / "cases"
+    if not folder.is_dir():
+        return found
+    for path in sorted(folder.glob("*.json")):
+        try:
+            recs = json.loads(path.read_text())["cases"]
+            for rec in recs:
+                found[rec["key"]] = (rec["params"], rec["metrics"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # unreadable or foreign: its cases are recomputed
+    return found
 
 
 def execute(study: Study, *, quick: bool = False, workers: int | None = None,
@@ -289,10 +290,10 @@ def execute(study: Study, *, quick: bool = False, workers: int | None = None,
     out = None if out is None else Path(out)
     metrics: dict = {}
     if out is not None:
+        stored = _load_store(out)
         for c in cases:
-            m = _load_case(out, c, study.name)
-            if m is not None:
-                metrics[c.key] = m
+            if c.key in stored and stored[c.key][0] == c.params:
+                metrics[c.key] = stored[c.key][1]
     reused = len(metrics)
     pending = [(c.key, c.params) for c in cases if c.key not in metrics]
     by_key = {c.key: c for c in cases}
@@ -300,13 +301,14 @@ def execute(study: Study, *, quick: bool = False, workers: int | None = None,
     if progress is not None:
         progress(reused, n_total)
 
-    def on_result(key, m):
-        metrics[key] = m
-        if out is not None:
-            atomic_write_json(_case_file(out, key), {"key": key, "study": study.name,
-                                                     "params": by_key[key].params,
-                                                     "metrics": m})
-        n_done[0] += 1
+    def on_result(pairs):
+        metrics.update(pairs)
+        if out is not None:  # one atomic file per finished batch, named by its first case
+            atomic_write_json(out / "cases" / f"{pairs[0][0]}.json", {
+                "study": study.name,
+                "cases": [{"key": k, "params": by_key[k].params, "metrics": m}
+                          for k, m in pairs]})
+        n_done[0] += len(pairs)
         if progress is not None:
             progress(n_done[0], n_total)
 
