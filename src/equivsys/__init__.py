@@ -17,6 +17,7 @@ from equivsys.models import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "AdaptiveController",
     "ArmaModel",
     "StateSpace",
     "combine_denominators",
@@ -25,3 +26,13 @@ __all__ = [
     "theoretical_arma",
     "__version__",
 ]
+
+
+def __getattr__(name):
+    """Import :class:`~equivsys.controller.AdaptiveController` lazily (it pulls in the
+    identifiers, the realization and the design packages)."""
+    if name == "AdaptiveController":
+        from equivsys.controller import AdaptiveController
+
+        return AdaptiveController
+    raise AttributeError(f"module 'equivsys' has no attribute {name!r}")

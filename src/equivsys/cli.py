@@ -40,7 +40,7 @@ def _cmd_list(args) -> int:
     try:
         studies = importlib.import_module("equivsys.studies")
         print("studies:")
-        for name in studies.list_studies():
+        for name in getattr(studies, "list_studies", list)():
             print(f"  {name}")
     except ImportError:
         pass

@@ -24,7 +24,7 @@ def prony_roots(e, order):
 
 @pytest.fixture(scope="module")
 def heli():
-    return run_scenario(load_scenario("helicopter-failure"))
+    return run_scenario(load_scenario("helicopter-failure-fixed"))
 
 
 def segments(rec):
