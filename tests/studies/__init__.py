@@ -1,0 +1,1 @@
+"""Tests of the chapter III studies (equivsys.studies)."""
