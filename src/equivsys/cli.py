@@ -15,16 +15,17 @@ REPRODUCTIONS = {
     "table-3.2": ("equivsys.report.tables", "table_3_2"),
     "table-4.1": ("equivsys.report.realization_tables", "table_4_1"),
     "table-4.2": ("equivsys.report.realization_tables", "table_4_2"),
+    "table-6.1": ("equivsys.report.table_6_1", "table_6_1"),
+    "chapter-6": ("equivsys.report.chapter6", "chapter_6"),
 }
 
 
 def _available(target: str) -> bool:
-    mod, _ = REPRODUCTIONS[target]
+    mod, fn = REPRODUCTIONS[target]
     try:
-        importlib.import_module(mod)
+        return hasattr(importlib.import_module(mod), fn)
     except ImportError:
         return False
-    return True
 
 
 def _cmd_list(args) -> int:
@@ -87,7 +88,8 @@ def _cmd_reproduce(args) -> int:
             status = 2 if args.target != "all" else status
             continue
         mod, fn = REPRODUCTIONS[target]
-        text = getattr(importlib.import_module(mod), fn)(out)
+        func = getattr(importlib.import_module(mod), fn)
+        text = func(out, calibrate=True) if args.calibrate and target == "table-6.1" else func(out)
         print(text)
     print(f"wrote {out}")
     return status
@@ -132,6 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="reproduce the thesis's tables side by side")
     rep.add_argument("target", nargs="?", default="all", choices=[*REPRODUCTIONS, "all"])
     rep.add_argument("--out", default="results", help="output folder (default results)")
+    rep.add_argument("--calibrate", action="store_true",
+                     help="rerun the Table 6.1 weight search before the table")
     rep.set_defaults(func=_cmd_reproduce)
     st = sub.add_parser("study", help="run a chapter III parameter study")
     st.add_argument("name")

@@ -1,0 +1,218 @@
+"""Section VI-A side by side with the thesis: rows for ``equivsys reproduce chapter-6`` and
+figures VI-1 to VI-4 (spec 03 sections 2.4-2.6).
+
+Both variants (``helicopter-failure``: numerator from the recursive LMS alone;
+``helicopter-failure-batch-ls``: batch least squares over 400-1000 samples) are run through the
+sampled-data loop; every compensator the supervisor installs is kept, and the one installed at
+75 s is evaluated on the true failed plant (dominant damping, set-point ratio).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from equivsys.identify import estimate_numerator
+from equivsys.models import StateSpace, discretize
+from equivsys.report.io import atomic_write_bytes
+from equivsys.scenarios import load_scenario
+from equivsys.scenarios.adaptive import controller_from_scenario
+from equivsys.scenarios.closed_loop import (
+    build_command,
+    closed_loop_poles,
+    continuous_plant,
+    damping,
+)
+from equivsys.sim.loop import simulate
+from equivsys.sim.plants import Fault, Plant
+from equivsys.sim.signals import sample_times
+from equivsys.supervise.assembly import continuous_input_matrix, gamma_from_numerator
+
+__all__ = ["run_vi_a", "vi_a_rows", "vi_a_figures"]
+
+VARIANTS = ("helicopter-failure", "helicopter-failure-batch-ls")
+
+
+class _Watch:
+    """Wraps an AdaptiveController and keeps every compensator it installs."""
+
+    def __init__(self, ctl, dt):
+        self.ctl, self.dt = ctl, dt
+        self.installs = [(0.0, ctl.compensator)]
+
+    merit = property(lambda self: self.ctl.merit)
+    y_pred = property(lambda self: self.ctl.y_pred)
+    last_prediction = property(lambda self: self.ctl.last_prediction)
+
+    def step(self, y, y_com):
+        u = self.ctl.step(y, y_com)
+        if self.ctl.compensator is not self.installs[-1][1]:
+            self.installs.append(((self.ctl.k - 1) * self.dt, self.ctl.compensator))
+        return u
+
+
+def run_vi_a(name: str) -> dict:
+    """Run one VI-A variant and evaluate it.
+
+    Parameters
+    ----------
+    name : str
+        ``"helicopter-failure"`` or ``"helicopter-failure-batch-ls"``.
+
+    Returns
+    -------
+    dict
+        ``record``, ``controller``, ``installs`` [(t, Compensator)], ``b11_75`` (the b11 of
+        the first model update), ``zeta_75`` and ``ratio_75`` (dominant damping and
+        y_ss / y_com of the failed plant with the 75-s compensator), ``goal_s`` (first
+        decision after the last change, one wait later, with sigma_c at the goal; None if
+        never) and ``b11_batch`` (t, b11) of the batch estimate.
+    """
+    sc = load_scenario(name)
+    d = sc.data
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
+    ss = continuous_plant(sc)
+    plant = Plant(ss, dt, faults=[Fault(t=f["t"], B_scale=f.get("B_scale"))
+                                  for f in d.get("faults", [])])
+    ctl = controller_from_scenario(sc)
+    watch = _Watch(ctl, dt)
+    rec = simulate(plant, watch, build_command(sc, t, 1))
+    failed = discretize(StateSpace(ss.A, np.asarray(ss.B) * 0.5, ss.H), dt)
+    upd = [e for e in ctl.events if e["kind"] == "update-model"]
+    out = {"record": rec, "controller": ctl, "installs": watch.installs,
+           "b11_75": upd[0]["b11"] if upd else float("nan")}
+    comp = next((c for tt, c in watch.installs if tt >= 74.99), None)
+    if comp is not None:
+        poles = closed_loop_poles(failed.A, failed.B, failed.H, comp)
+        out["zeta_75"] = min(damping(p, dt)[0] for p in poles if p.imag > 1e-9)
+        A_cl = np.block([[failed.A, -failed.B @ comp.C],
+                         [comp.K @ failed.H, comp.Phi - comp.Gamma @ comp.C - comp.K @ comp.H]])
+        B_cl = np.vstack([failed.B @ comp.F, comp.Gamma @ comp.F])
+        x_ss = np.linalg.solve(np.eye(A_cl.shape[0]) - A_cl, B_cl)
+        out["ratio_75"] = float((failed.H @ x_ss[: ss.n, 0])[0])
+    last = max((e["t"] for e in ctl.events if e["kind"] in ("update-model",
+                                                            "redesign-regulator")), default=0.0)
+    wait = ctl.cfg.rewait_s if ctl.cfg.rewait_s >= 0 else ctl.cfg.wait_s
+    met = [tt for tt, s in zip(ctl.trace["t"], ctl.trace["sigma_c"], strict=True)
+           if tt >= last + wait and s <= ctl.cfg.sigma_c_goal]
+    out["goal_s"] = met[0] if met else None
+    nominal = discretize(ss, dt)
+    alpha = -np.real(np.poly(nominal.A))[1:]
+    bt = []
+    for k in range(int(45.0 / dt), t.size, int(1.0 / dt)):
+        s0 = max(0, k - 1000)
+        beta = estimate_numerator(rec.y[s0:k], rec.u[s0:k], alpha, 2)
+        G = gamma_from_numerator(nominal.A, nominal.H, beta)
+        bt.append((t[k], float(continuous_input_matrix(ss.A, G, dt)[0, 0])))
+    out["b11_batch"] = bt
+    return out
+
+
+def vi_a_rows(runs: dict | None = None) -> list[list]:
+    """Rows ``[quantity, thesis, equivsys, difference, verdict]`` for the chapter-6 table.
+
+    Parameters
+    ----------
+    runs : dict, optional
+        Variant name to :func:`run_vi_a` output (computed when not given).
+
+    Returns
+    -------
+    list of list
+        Table rows.
+    """
+    runs = runs or {n: run_vi_a(n) for n in VARIANTS}
+    lms, bls = runs["helicopter-failure"], runs["helicopter-failure-batch-ls"]
+
+    def row(q, thesis, ours, ok):
+        diff = "" if thesis is None or ours is None else f"{ours - thesis:+.3f}"
+        return [q, "" if thesis is None else thesis, "n/a" if ours is None else round(ours, 3),
+                diff, "reproduced" if ok else "differs (docs/errata.md)"]
+
+    e_l, e_b = abs(lms["b11_75"] - 1.0), abs(bls["b11_75"] - 1.0)
+    return [
+        row("VI-A b11 error at 75 s, LMS only", 0.25, e_l, 0.15 <= e_l <= 0.35),
+        row("VI-A b11 error at 75 s, batch LS", 0.05, e_b, 0.02 <= e_b <= 0.10),
+        row("VI-A damping after LMS-only redesign", 0.45, lms.get("zeta_75"),
+            0.35 <= lms.get("zeta_75", 0) <= 0.60),
+        row("VI-A set-point bias after LMS-only redesign", None,
+            abs(lms.get("ratio_75", 1.0) - 1.0), abs(lms.get("ratio_75", 1.0) - 1.0) > 0.05),
+        row("VI-A damping after batch-LS redesign", 0.78, bls.get("zeta_75"),
+            bls.get("zeta_75", 0) > 0.60),
+        row("VI-A sigma_c goal reached, LMS only (s)", 120.0, lms["goal_s"],
+            lms["goal_s"] is not None and 100.0 <= lms["goal_s"] <= 150.0),
+    ]
+
+
+def vi_a_figures(out: Path, runs: dict | None = None) -> list[Path]:
+    """Figures VI-1 to VI-4 as PNG files in ``out``.
+
+    Parameters
+    ----------
+    out : Path
+        Output folder.
+    runs : dict, optional
+        Variant name to :func:`run_vi_a` output.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = runs or {n: run_vi_a(n) for n in VARIANTS}
+    files = []
+
+    def save(fig, name):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        files.append(atomic_write_bytes(Path(out) / name, buf.getvalue()))
+
+    for fig_no, name in (("VI-1", "helicopter-failure"), ("VI-3", "helicopter-failure-batch-ls")):
+        rec = runs[name]["record"]
+        sel = rec.t <= 100.0
+        fig, ax = plt.subplots(figsize=(8, 3.5))
+        ax.step(rec.t[sel], rec.y_com[sel, 0], where="post", color="k", lw=0.8, label="y_com")
+        ax.plot(rec.t[sel], rec.y[sel, 0], lw=1, label="y")
+        for tt, lab in ((25.0, "power halved"), (75.0, "new compensator")):
+            ax.axvline(tt, color="r", ls="--", lw=0.8)
+            ax.annotate(lab, (tt, 0.95), xycoords=("data", "axes fraction"), fontsize=7,
+                        color="r", rotation=90, va="top")
+        ax.set_xlabel("time, s")
+        ax.set_title(f"fig {fig_no}: {name}")
+        ax.legend(fontsize=8)
+        save(fig, f"fig-{fig_no}.png")
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    tr = runs["helicopter-failure"]["controller"].trace
+    tt = np.array(tr["t"])
+    ax.plot(tt, np.where(tt < 25.0, 2.0, 1.0), "k", lw=1, label="actual")
+    ax.plot(tt, tr["b11"], lw=1, label="LMS estimate")
+    bt = np.array(runs["helicopter-failure-batch-ls"]["b11_batch"])
+    ax.plot(bt[:, 0], bt[:, 1], lw=1, label="batch LS estimate")
+    ax.set_xlabel("time, s")
+    ax.set_ylabel("b11")
+    ax.set_title("fig VI-2: control-influence coefficient b11")
+    ax.legend(fontsize=8)
+    save(fig, "fig-VI-2.png")
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    for name in VARIANTS:
+        rec = runs[name]["record"]
+        sel = rec.t <= 100.0
+        ax.plot(rec.t[sel], 100 * rec.merit["sigma_c"][sel], lw=1, label=name)
+    ax.axhline(10.0, color="k", ls=":", lw=0.8, label="10 % goal")
+    ax.set_ylim(0, 50)
+    ax.set_xlabel("time, s")
+    ax.set_ylabel("sigma_c / (2 y_amp), %")
+    ax.set_title("fig VI-4: normalized command-following error since the last change")
+    ax.legend(fontsize=8)
+    save(fig, "fig-VI-4.png")
+    return files
