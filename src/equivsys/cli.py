@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     Returns
     -------
     argparse.ArgumentParser
-        Parser with the ``list``, ``run`` and ``reproduce`` sub-commands.
+        Parser with the ``list``, ``run``, ``reproduce`` and ``study`` sub-commands.
     """
     p = argparse.ArgumentParser(prog="equivsys",
                                 description="On-line equivalent system identification")
