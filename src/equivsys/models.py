@@ -423,7 +423,11 @@ def discretize(ss: StateSpace, dt: float) -> StateSpace:
     aug = np.zeros((n + m, n + m))
     aug[:n, :n] = ss.A
     aug[:n, n:] = ss.B
-    E = scipy.linalg.expm(aug * dt)
+    with np.errstate(over="ignore", invalid="ignore"):
+        E = scipy.linalg.expm(aug * dt)
+    if not np.all(np.isfinite(E)):
+        raise ValueError(f"ss: the matrix exponential of [[A, B], [0, 0]] dt overflowed "
+                         f"(dt = {dt}, max |A| = {np.max(np.abs(ss.A)):.3g})")
     return StateSpace(E[:n, :n], E[:n, n:], ss.H, ss.L, dt=float(dt))
 
 
