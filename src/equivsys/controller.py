@@ -33,8 +33,10 @@ from equivsys.supervise.assembly import (
     Block,
     ModalModel,
     gamma_from_numerator,
+    known_numerator,
+    prior_numerator,
     realize_block,
-    split_increment,
+    split_with_known,
 )
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, pole_zero_issues
 from equivsys.supervise.config import SupervisorConfig, SupervisorState
@@ -313,7 +315,8 @@ class AdaptiveController:
             full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
             issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
             self._check_issues(issues)
-            _, M_mode = split_increment(full, a_known, a_inc)
+            # the known part's numerator is known too: hold it (free split: split_increment)
+            M_mode = split_with_known(full, a_known, known_numerator(self.model), a_inc)
             block = realize_block(a_inc, M_mode, self.dt)
             influence = float(np.max(np.abs(M_mode)))
             block.label = f"mode {self.model.n_blocks + 1} (IMLMS)"
@@ -374,6 +377,18 @@ class AdaptiveController:
             self._modes_added -= 1
             self._restart_imlms()
 
+    def _stage_option(self, key: str, stage: int, p: int, default=None):
+        """Option ``key`` for IMLMS stage ``stage`` (0-based).
+
+        ``alpha0`` and ``mu_alpha`` may hold one ``p``-vector per stage, concatenated (stage i
+        uses entries ``i p .. (i + 1) p - 1``; the last stage's values are reused beyond that);
+        ``mu_beta`` may be a scalar or one value per stage. A scalar applies to every stage.
+        """
+        o = self.imlms_options
+        if key not in o or o[key] is None:
+            return default
+        return stage_value(o[key], stage, p if key != "mu_beta" else 1)
+
     def _restart_imlms(self) -> None:
         f = self.identifier
         if not isinstance(f, IMLMS):
@@ -382,14 +397,59 @@ class AdaptiveController:
         known = self.model.alpha()
         p = o.get("p", f.p)
         n_beta = known.size + p
-        self.identifier = IMLMS(known, p, f.m, f.r, o.get("mu_alpha", 0.0),
-                                o.get("mu_beta", 0.0), n_beta=n_beta,
-                                regressor=f.regressor, y_scale=o.get("y_scale", 1.0),
-                                u_scale=o.get("u_scale", 1.0), alpha0=o.get("alpha0"),
+        stage = self._modes_added
+        a0 = self._stage_option("alpha0", stage, p)
+        a0 = np.zeros(p) if a0 is None else np.asarray(a0, dtype=float).reshape(p)
+        self.identifier = IMLMS(known, p, f.m, f.r, self._stage_option("mu_alpha", stage, p, 0.0),
+                                self._stage_option("mu_beta", stage, p, 0.0), n_beta=n_beta,
+                                regressor=f.regressor,
+                                normalization=o.get("normalization", "consistent"),
+                                y_scale=o.get("y_scale", 1.0), u_scale=o.get("u_scale", 1.0),
+                                guard=o.get("guard", "count"),
+                                alpha0=a0, beta0=prior_numerator(known_numerator(self.model),
+                                                                  a0),
                                 dt=self.dt)
         self._ident0 = self.identifier.state_dict()
+        self.merit.sigma_lms.reset()
+        self._div.reset()
         if self._window is not None:
             self._window = NumeratorWindow(f.r, f.m, history=n_beta + 4,
                                            min_samples=self._window.min_samples,
                                            max_samples=self._window.max_samples)
 
+
+def stage_value(value, stage: int, p: int):
+    """The slice of a per-stage IMLMS option for one stage (see ``[identifier]`` docs).
+
+    Parameters
+    ----------
+    value : float or array_like
+        A scalar (every stage), a ``p``-vector (every stage) or ``k p`` values (k stages,
+        concatenated).
+    stage : int
+        0-based stage (number of modes added so far).
+    p : int
+        Entries per stage.
+
+    Returns
+    -------
+    float or ndarray
+        The stage's value.
+
+    Examples
+    --------
+    >>> stage_value([1.99, -1.0, 1.98, -1.0], 1, 2).tolist()
+    [1.98, -1.0]
+    >>> stage_value(0.5, 3, 2)
+    0.5
+    """
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0 or a.size == 1 and p == 1:
+        return float(a.ravel()[0]) if a.ndim else float(a)
+    a = a.ravel()
+    if a.size % p:
+        raise ValueError(f"identifier: per-stage option of length {a.size} is not a multiple "
+                         f"of p = {p}")
+    k = min(stage, a.size // p - 1)
+    out = a[k * p:(k + 1) * p]
+    return float(out[0]) if p == 1 else out

@@ -1,10 +1,10 @@
-"""Section VI-B, Table 6.1 exact columns with the interim weights (rho = 100, rho_f = 1e3).
+"""Section VI-B, Table 6.1 exact columns with the calibrated setting (rho = 100, rho_f = 1e3).
 
 Issue 5 acceptance: the three closed loops (compensators on the exact 1-, 2-, 3-mode models,
 run on the full sixth-order plant) are stable and sigma_c falls with the number of modes.
-The thesis's .182 / .126 / .083 are not reached with these weights (spec 03 section 3.4
-computes .368 / .352 / .294); the values are printed beside the thesis's, and the calibration
-belongs to the supervisor issue (docs/errata.md).
+The Table 6.1 calibration (benchmarks/calibrate_table_6_1.py, docs/chapter6.md) keeps these
+weights and divides sigma_c by 2 y_amp: the RMS values are spec 03 section 3.4's .368 / .352 /
+.294, halved. The thesis's .182 is matched; .126 / .083 are not (docs/chapter6.md).
 """
 
 import pytest
@@ -29,5 +29,5 @@ def test_sigma_c_decreases_with_modes(runs, capsys):
     with capsys.disabled():
         print("\nTable 6.1 exact columns: equivsys", [round(v, 3) for v in s], "thesis", thesis)
     assert s[0] > s[1] > s[2]
-    # what the interim weights give (spec 03 section 3.4 computes .368 / .352 / .294)
-    assert s == pytest.approx([0.368, 0.352, 0.294], abs=0.005)
+    # calibrated setting: spec 03 section 3.4's .368 / .352 / .294 divided by 2
+    assert s == pytest.approx([0.184, 0.176, 0.147], abs=0.003)

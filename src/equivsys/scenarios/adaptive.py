@@ -25,7 +25,7 @@ from equivsys.sim.loop import simulate
 from equivsys.sim.plants import Fault, Plant, modal_plant
 from equivsys.sim.sensors import Sensor
 from equivsys.sim.signals import sample_times
-from equivsys.supervise.assembly import Block, ModalModel
+from equivsys.supervise.assembly import Block, ModalModel, known_numerator, prior_numerator
 from equivsys.supervise.config import SupervisorConfig
 
 __all__ = ["controller_from_scenario", "initial_model", "run_adaptive"]
@@ -105,10 +105,18 @@ def controller_from_scenario(scenario) -> AdaptiveController:
             ident = LMS(nominal.n, m, r, mu, mu_alpha=mu_a, mu_beta=idf.get("mu_beta", mu),
                         alpha0=nominal.alpha, beta0=nominal.beta, **common)
         elif update == "increment":
+            from equivsys.controller import stage_value
+
             known = model.alpha()
             p = idf.get("p", 2)
-            ident = IMLMS(known, p, m, r, idf.get("mu_alpha", mu), idf.get("mu_beta", mu),
-                          n_beta=known.size + p, alpha0=idf.get("alpha0"), **common)
+            a0 = idf.get("alpha0")
+            a0 = np.zeros(p) if a0 is None else np.asarray(stage_value(a0, 0, p)).reshape(p)
+            # start at the current model unless a numerator is given (prior_numerator)
+            b0 = idf.get("beta0")
+            b0 = prior_numerator(known_numerator(model), a0) if b0 is None else b0
+            ident = IMLMS(known, p, m, r, stage_value(idf.get("mu_alpha", mu), 0, p),
+                          stage_value(idf.get("mu_beta", mu), 0, 1), n_beta=known.size + p,
+                          alpha0=a0, beta0=b0, **common)
         else:
             n = idf.get("n", 2 * len(plant_modes(scenario)))
             ident = LMS(n, m, r, mu, mu_alpha=idf.get("mu_alpha"), mu_beta=idf.get("mu_beta"),
@@ -121,7 +129,7 @@ def controller_from_scenario(scenario) -> AdaptiveController:
     cmd = d.get("command", {})
     mcfg = d.get("merit", {})
     imlms_opts = {k: idf[k] for k in ("p", "mu_alpha", "mu_beta", "alpha0", "y_scale",
-                                      "u_scale") if k in idf}
+                                      "u_scale", "normalization", "guard") if k in idf}
     return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
                               update=update, merit_normalization=mcfg.get("normalization",
                                                                           "y_amp"),

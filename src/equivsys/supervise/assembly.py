@@ -27,8 +27,8 @@ import scipy.linalg
 
 from equivsys.models import ArmaModel, StateSpace, combine_denominators, discretize
 
-__all__ = ["Block", "ModalModel", "split_increment", "realize_block", "gamma_from_numerator",
-           "continuous_input_matrix"]
+__all__ = ["Block", "ModalModel", "split_increment", "split_with_known", "known_numerator",
+           "prior_numerator", "realize_block", "gamma_from_numerator", "continuous_input_matrix"]
 
 
 @dataclass
@@ -49,6 +49,8 @@ class Block:
         Prior knowledge (never removed by "remove the last mode").
     noise : bool
         Classified as sensor noise (estimated, not regulated).
+    info : dict
+        Provenance (realization residual, control influence, ...).
     """
 
     Phi: np.ndarray
@@ -225,6 +227,117 @@ def split_increment(model: ArmaModel, alpha_known, alpha_mode):
     sol = np.linalg.solve(S, rhs)
     r, m = model.r, model.m
     return sol[:nk].reshape(nk, r, m), sol[nk:].reshape(p, r, m)
+
+
+def known_numerator(model: ModalModel) -> np.ndarray:
+    """Numerator matrices of the known model's transfer function ``H (zI - Phi)^-1 Gamma``.
+
+    Parameters
+    ----------
+    model : ModalModel
+        The current design model.
+
+    Returns
+    -------
+    ndarray, shape (n, r, m)
+        ``M_k`` multiplying ``z^(n-k)`` over the denominator ``model.alpha()``.
+
+    Examples
+    --------
+    >>> mm = ModalModel([Block(np.eye(1), np.ones((1, 1)), np.ones((1, 1)))], 0.1)
+    >>> known_numerator(mm).ravel().tolist()
+    [1.0]
+    """
+    from equivsys.models import theoretical_arma
+
+    Phi, G, H = model.assemble()
+    return np.asarray(theoretical_arma(StateSpace(Phi, G, H, dt=model.dt)).M, dtype=float)
+
+
+def prior_numerator(M_known, alpha_mode) -> np.ndarray:
+    """IMLMS starting numerator that reproduces the known model: ``N_known(z) d_mode(z)``.
+
+    With this ``beta0`` the identifier starts at the current design model (its prediction is
+    the known part's), so the new mode's numerator grows from zero instead of the whole
+    numerator being learned from nothing. The ARMA lags ``beta[i-1]`` of the combined model
+    of order ``n + p`` are the coefficients of ``z^(n+p-i)``.
+
+    Parameters
+    ----------
+    M_known : array_like, shape (n, r, m)
+        Known part's numerator (:func:`known_numerator`).
+    alpha_mode : array_like, shape (p,)
+        Initial incremental denominator (thesis sign).
+
+    Returns
+    -------
+    ndarray, shape (n + p, r, m)
+        ``beta0`` for :class:`~equivsys.identify.IMLMS`.
+
+    Examples
+    --------
+    >>> prior_numerator([[[1.0]]], [0.5]).ravel().tolist()
+    [1.0, -0.5]
+    """
+    M = np.asarray(M_known, dtype=float)
+    dm = _poly_z(alpha_mode)
+    n, p = M.shape[0], dm.size - 1
+    out = np.zeros((n + p,) + M.shape[1:])
+    for l in range(M.shape[1]):
+        for j in range(M.shape[2]):
+            c = np.polymul(M[:, l, j], dm)  # z^(n-1) .. z^0 times d_mode: z^(n+p-1) .. z^0
+            out[n + p - c.size:, l, j] = c
+    return out
+
+
+def split_with_known(model: ArmaModel, alpha_known, M_known, alpha_mode) -> np.ndarray:
+    """The new mode's numerator with the known part's numerator held at its known value.
+
+    Least squares for ``N_mode`` in ``N(z) - N_known(z) d_mode(z) = N_mode(z) d_known(z)``.
+    Used instead of the free split of :func:`split_increment` when the known part is a
+    modal block whose numerator is known: near-common factors (a low-frequency flexible mode
+    next to the rigid body's double pole at z = 1) make the free Sylvester split badly
+    conditioned, so small numerator errors become large, cancelling block numerators.
+
+    Parameters
+    ----------
+    model : ArmaModel
+        Combined IMLMS model, order ``n_known + p``.
+    alpha_known : array_like, shape (n_known,)
+        Known denominator (thesis sign).
+    M_known : array_like, shape (n_known, r, m)
+        Known numerator (:func:`known_numerator`).
+    alpha_mode : array_like, shape (p,)
+        New mode's denominator.
+
+    Returns
+    -------
+    ndarray, shape (p, r, m)
+        The mode's numerator matrices.
+
+    Examples
+    --------
+    >>> m = ArmaModel(combine_denominators([0.5], [0.9]), [[[1.0]], [[-0.6]]])
+    >>> Mk, Mm = split_increment(m, [0.5], [0.9])
+    >>> bool(np.allclose(split_with_known(m, [0.5], Mk, [0.9]), Mm))
+    True
+    """
+    dk = _poly_z(alpha_known)
+    dm = _poly_z(alpha_mode)
+    nk, p = dk.size - 1, dm.size - 1
+    n = nk + p
+    if model.n != n:
+        raise ValueError(f"model: expected order {n} = n_known + p, got {model.n}")
+    prior = prior_numerator(M_known, alpha_mode)  # N_known d_mode, as lags
+    res = (np.asarray(model.M, dtype=float) - prior).reshape(n, -1)
+    S = np.zeros((n, p))
+    for i in range(p):
+        e = np.zeros(p)
+        e[i] = 1.0
+        col = np.polymul(e, dk)
+        S[n - col.size:, i] = col
+    sol = np.linalg.lstsq(S, res, rcond=None)[0]
+    return sol.reshape((p,) + tuple(model.M.shape[1:]))
 
 
 def realize_block(alpha_mode, M_mode, dt: float, method: str = "partitioned-linear"):

@@ -1,0 +1,74 @@
+"""Table 6.1 (section VI-B; spec 03 sections 3.3-3.4) under the calibrated setting.
+
+Setting (one for every column, kept in the scenario files): rho_C = 100 on y, rho_K = 1e3,
+Qu = 1, sigma_c = RMS / (2 y_amp) over the 50 units since the last change. Hard assertions:
+every exact and IMLMS loop stable, the rigid-only design biased, the IMLMS mode frequencies
+within 5 % of 1.0 and 2.52 with real parts in [-.02, 0] (alpha_2 is frozen at -1, so the
+identified roots lie on the imaginary axis), the ordering of the exact and IMLMS columns
+(exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < exact-1), the 4th-order LMS fit's spurious
+negative-real z root. Pinned: the values reached (docs/chapter6.md explains the gaps).
+"""
+
+import numpy as np
+import pytest
+
+from equivsys.report.table_6_1 import THESIS_6_1, table_6_1_values
+
+
+@pytest.fixture(scope="module")
+def vals():
+    return table_6_1_values()
+
+
+def test_report_side_by_side(vals, capsys):
+    with capsys.disabled():
+        print("\nTable 6.1 column: thesis / equivsys")
+        for k, th in THESIS_6_1.items():
+            print(f"  {k:8s} {th:.3f} / {vals[k]['sigma_c']:.3f}")
+
+
+def test_exact_and_imlms_loops_stable(vals):
+    for k in ("exact-1", "exact-2", "exact-3", "IMLMS-3"):
+        assert vals[k]["stable"], k
+        assert vals[k]["max_abs_z"] < 1.0
+
+
+def test_ordering_exact_and_imlms(vals):
+    s = {k: v["sigma_c"] for k, v in vals.items()}
+    assert s["exact-3"] < s["IMLMS-3"] < s["exact-2"] < s["exact-1"]
+    assert s["IMLMS-2"] < s["exact-1"]
+    assert abs(s["exact-2"] - s["IMLMS-2"]) <= 0.02
+
+
+def test_imlms_mode_frequencies(vals):
+    (r2,) = [r for r in vals["IMLMS-2"]["roots"] if r.imag > 0]
+    (r3,) = [r for r in vals["IMLMS-3"]["roots"] if r.imag > 0]
+    assert r2.imag == pytest.approx(1.0, rel=0.05)
+    assert r3.imag == pytest.approx(2.52, rel=0.05)
+    for r in (r2, r3):
+        assert -0.02 <= r.real <= 1e-9
+
+
+def test_rigid_only_design_biased():
+    from equivsys.scenarios import load_scenario, run_scenario
+
+    r = run_scenario(load_scenario("spacecraft-exact-1"))
+    yc, y = r.record.y_com[:, 0], r.record.y[:, 0]
+    pulses = yc != 0
+    # the rigid-only loop lags every pulse: on the pulses the output stays short of the command
+    off = np.mean((y[pulses] - yc[pulses]) * np.sign(yc[pulses]))
+    assert off < -0.05 * r.scenario.data["command"]["y_amp"]
+
+
+def test_lms_order_4_shows_negative_real_z_root(vals):
+    # ln z / T of a negative-real z root has imaginary part pi / T
+    assert any(abs(abs(r.imag) - np.pi / 0.05) < 1e-6 for r in vals["LMS-2"]["roots"])
+
+
+def test_pinned_values(vals):
+    s = {k: v["sigma_c"] for k, v in vals.items()}
+    assert s["exact-1"] == pytest.approx(0.184, abs=0.002)  # thesis .182: within .03
+    assert s["exact-2"] == pytest.approx(0.176, abs=0.002)  # thesis .126: missed
+    assert s["exact-3"] == pytest.approx(0.147, abs=0.002)  # thesis .083: missed
+    assert s["IMLMS-2"] == pytest.approx(0.159, abs=0.002)  # thesis .131: within .03
+    assert s["IMLMS-3"] == pytest.approx(0.151, abs=0.002)  # thesis .101: missed
