@@ -58,3 +58,28 @@ def test_diverging_run_is_reported_not_raised():
     res = run_scenario(validate(d, "diverging.toml"))
     assert res.metrics["diverged_at_s"] is not None
     assert res.metrics["ep_alpha_final"] is None
+
+
+def test_fault_time_beyond_the_run_names_the_key():
+    d = tomllib.loads((__import__("importlib.resources").resources.files("equivsys.scenarios")
+                       / "dutch-roll-bias.toml").read_text())
+    d["faults"] = [{"t": 1e4, "B_scale": 0.5}]
+    with pytest.raises(ScenarioError, match=r"faults\[0\].t: time 10000.0 is beyond the run"):
+        validate(d, "bad.toml")
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (lambda d: d["command"].pop("y_amp"), r"command: a pulse command needs y_amp"),
+        (lambda d: d["plant"].update(H=[[2.0, 0.0, 1.0]]), r"plant.H: expected 2 columns"),
+        (lambda d: d["sensor"].update(bias="high"), r"sensor.bias: expected a finite number"),
+        (lambda d: d.update(faults=[{"B_scale": 0.5}]), r"faults\[0\].t: required key"),
+    ],
+)
+def test_bad_closed_loop_scenarios(mutate, match):
+    d = tomllib.loads((__import__("importlib.resources").resources.files("equivsys.scenarios")
+                       / "dutch-roll-bias.toml").read_text())
+    mutate(d)
+    with pytest.raises(ScenarioError, match=match):
+        validate(d, "bad.toml")

@@ -108,3 +108,14 @@ def test_modal_plant_mimo_and_chain_agree():
     b = mass_spring_chain(**CHAIN, actuators=[2, 3], sensors=[2, 3])
     w = np.linspace(0.2, 4.0, 11)
     np.testing.assert_allclose(a.frequency_response(w), b.frequency_response(w), atol=1e-10)
+
+
+def test_plant_from_python_control():
+    control = pytest.importorskip("control")
+    from equivsys.sim.plants import from_control
+
+    sys_ = control.ss([[2.0, -2.0], [1.0, 0.0]], [[2.0], [0.0]], [[0.0, 1.0]], [[0.0]])
+    ss = from_control(sys_)
+    np.testing.assert_array_equal(ss.A, HELI.A)
+    with pytest.raises(ValueError, match="continuous"):
+        from_control(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.1))
