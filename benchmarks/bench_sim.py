@@ -17,7 +17,8 @@ from equivsys.scenarios.closed_loop import build_command, build_compensator, con
 from equivsys.scenarios.runner import run_scenario
 from equivsys.sim.signals import sample_times
 
-SCENARIOS = ["helicopter-failure-fixed", "helicopter-failure", "spacecraft-exact-3", "dutch-roll-bias"]
+SCENARIOS = ["helicopter-failure-fixed", "helicopter-failure", "spacecraft-exact-3",
+             "spacecraft-model-building", "dutch-roll-bias"]
 
 
 def _baseline(sc) -> float:
