@@ -27,8 +27,8 @@ from __future__ import annotations
 import numpy as np
 
 from equivsys.design import Compensator, design_compensator
-from equivsys.identify import IMLMS, NumeratorWindow
-from equivsys.models import ArmaModel
+from equivsys.identify import IMLMS, NumeratorWindow, estimate_increment
+from equivsys.models import ArmaModel, combine_denominators
 from equivsys.supervise.assembly import (
     Block,
     ModalModel,
@@ -274,12 +274,17 @@ class AdaptiveController:
         G = gamma_from_numerator(Phi, H, self.identifier.beta)
         return float(continuous_input_matrix(A_c, G, self.dt)[0, 0])
 
-    def _design(self, Phi, Gamma, H, noise=None, rho=None, Q=None) -> Compensator:
+    def _design(self, Phi, Gamma, H, noise=None, rho=None, Q=None,
+                disturbance=None) -> Compensator:
         d = self.design
         comp = design_compensator(Phi, Gamma, H, d["rho_filter"], rho or self.rho,
-                                  Q=Q, Qu=d.get("Qu"), noise_states=noise or None)
-        if np.max(np.abs(comp.regulator_poles())) >= 1.0 or np.max(
-                np.abs(comp.estimator_poles())) >= 1.0:
+                                  Q=Q, Qu=d.get("Qu"), noise_states=noise or None,
+                                  disturbance_states=disturbance or None)
+        # the regulator is judged on the states it regulates: noise and disturbance modes are
+        # uncontrollable and keep their own (possibly undamped) eigenvalues in Phi - Gamma C
+        p = list(comp.regulated_states)
+        reg = np.linalg.eigvals(comp.Phi[np.ix_(p, p)] - comp.Gamma[p] @ comp.C[:, p])
+        if np.max(np.abs(reg)) >= 1.0 or np.max(np.abs(comp.estimator_poles())) >= 1.0:
             raise ValueError("designed loop is not stable on its model")
         return comp
 
@@ -312,7 +317,16 @@ class AdaptiveController:
         if action == "add-mode":
             f = self.identifier
             a_known, a_inc = f.known_alpha, f.alpha
-            full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
+            if self._window is not None and self._window.ready:
+                # batch counterpart of the equation-error IMLMS (its least-squares asymptote);
+                # coefficients with a zero step size stay at their preset (eq 6.25)
+                held = np.where(np.asarray(f._mua) == 0.0, a_inc, np.nan)
+                Yw, Uw = self._window.records()
+                a_inc, beta = estimate_increment(Yw, Uw, a_known, f.p, f.n_beta,
+                                                 alpha_fixed=held)
+                full = ArmaModel(combine_denominators(a_known, a_inc), beta)
+            else:
+                full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
             issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
             self._check_issues(issues)
             # the known part's numerator is known too: hold it (free split: split_increment)
@@ -321,18 +335,25 @@ class AdaptiveController:
             influence = float(np.max(np.abs(M_mode)))
             block.label = f"mode {self.model.n_blocks + 1} (IMLMS)"
             block.info["control_influence"] = influence
-            block.noise = self.cfg.classify_noise and influence < self.cfg.controllability_tol
+            uncontrollable = influence < self.cfg.controllability_tol
+            # VI-C: an uncontrollable mode is sensor noise (case c) or a plant mode the
+            # regulator counteracts by feedforward (case b)
+            block.noise = self.cfg.classify_noise and uncontrollable
+            block.disturbance = uncontrollable and not self.cfg.classify_noise
             model = self.model.copy()
             model.add(block)
             Phi, G, H = model.assemble()
             self._last_info = {"identified_poles": _poles_json(np.roots(np.r_[1.0, -a_inc])),
-                               "control_influence": influence, "noise": bool(block.noise)}
-            return self._design(Phi, G, H, noise=model.noise_states()), model
+                               "control_influence": influence, "noise": bool(block.noise),
+                               "uncontrollable": bool(uncontrollable)}
+            return self._design(Phi, G, H, noise=model.noise_states(),
+                                disturbance=model.disturbance_states()), model
         if action == "remove-mode":
             model = self.model.copy()
             model.remove_last()
             Phi, G, H = model.assemble()
-            return self._design(Phi, G, H, noise=model.noise_states()), model
+            return self._design(Phi, G, H, noise=model.noise_states(),
+                                disturbance=model.disturbance_states()), model
         return None, None
 
     def _b11_from(self, G) -> float:

@@ -10,6 +10,7 @@ from equivsys.identify.numerator import (
     InsufficientExcitation,
     NumeratorFit,
     NumeratorWindow,
+    estimate_increment,
     estimate_numerator,
 )
 from equivsys.identify.regressor import History
@@ -21,6 +22,7 @@ __all__ = [
     "RLS",
     "History",
     "estimate_numerator",
+    "estimate_increment",
     "NumeratorWindow",
     "NumeratorFit",
     "InsufficientExcitation",

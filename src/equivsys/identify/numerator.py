@@ -21,7 +21,8 @@ import scipy.linalg
 
 from equivsys.identify.regressor import as_real_array, positive_int
 
-__all__ = ["estimate_numerator", "NumeratorWindow", "NumeratorFit", "InsufficientExcitation"]
+__all__ = ["estimate_numerator", "estimate_increment", "NumeratorWindow", "NumeratorFit",
+           "InsufficientExcitation"]
 
 
 class InsufficientExcitation(UserWarning):
@@ -240,3 +241,96 @@ class NumeratorWindow:
                              f"{self.history}")
         Y, U = self.records()
         return estimate_numerator(Y, U, alpha, n_beta)
+
+
+def estimate_increment(Y, U, known_alpha, p: int, n_beta: int | None = None, *,
+                       alpha_fixed=None):
+    """Batch least squares of the equation-error IMLMS model (eqs 2.69, 2.72; spec 01 6.3).
+
+    The record is prefiltered by the known denominator, ``w_l(k) = y_l(k) - sum_i a_i y_l(k-i)``,
+    and ``w_l(k) = sum_f alpha_f w_l(k-f) + sum_i B_i[l, :] u(k-i)`` is solved by least squares
+    for the incremental coefficients (shared by the outputs) and the numerator: the asymptote the
+    recursive equation-error IMLMS converges to, reached in one solve. Not in the thesis (which
+    adapts the denominator recursively); offered as the batch counterpart of eq 2.63.
+
+    Parameters
+    ----------
+    Y : array_like, shape (N, r)
+        Output record.
+    U : array_like, shape (N, m)
+        Input record.
+    known_alpha : array_like, shape (n,)
+        Known denominator.
+    p : int
+        Incremental order.
+    n_beta : int, optional
+        Numerator order (default n + p).
+    alpha_fixed : array_like of shape (p,), optional
+        Values for incremental coefficients that are held (NaN: estimated), e.g.
+        ``[nan, -1.0]`` for the alpha_2 = -1 preset of eq 6.25.
+
+    Returns
+    -------
+    alpha_inc : ndarray, shape (p,)
+        Incremental denominator.
+    beta : ndarray, shape (n_beta, r, m)
+        Numerator over the combined denominator.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> k = np.arange(400); y = np.sin(0.3 * k); u = np.zeros(400)
+    >>> a, b = estimate_increment(y, u + np.sign(np.sin(0.05 * k)) * 0, [0.0], 2,
+    ...                           alpha_fixed=[np.nan, -1.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: U: the input never changes; the numerator is not identifiable
+    """
+    Y = as_real_array(Y, "Y")
+    U = as_real_array(U, "U")
+    Y = Y[:, None] if Y.ndim == 1 else Y
+    U = U[:, None] if U.ndim == 1 else U
+    if Y.shape[0] != U.shape[0]:
+        raise ValueError(f"U: expected {Y.shape[0]} rows like Y, got {U.shape[0]}")
+    ak = as_real_array(known_alpha, "known_alpha")
+    n = ak.size
+    p = positive_int(p, "p")
+    n_beta = n + p if n_beta is None else positive_int(n_beta, "n_beta", 1, n + p)
+    fixed = np.full(p, np.nan) if alpha_fixed is None else np.asarray(alpha_fixed, float)
+    if fixed.shape != (p,):
+        raise ValueError(f"alpha_fixed: expected shape ({p},), got {fixed.shape}")
+    if np.ptp(U, axis=0).max(initial=0.0) == 0.0:
+        raise ValueError("U: the input never changes; the numerator is not identifiable")
+    N, r = Y.shape
+    m = U.shape[1]
+    W = Y.copy()
+    for i in range(1, n + 1):
+        W[i:] -= ak[i - 1] * Y[:-i]
+    k0 = n + max(p, n_beta)
+    rows = N - k0
+    free = np.flatnonzero(np.isnan(fixed))
+    n_unk = free.size + n_beta * m * r
+    if rows * r < n_unk:
+        raise ValueError(f"Y: {N} samples are too few for {n_unk} unknowns")
+    # stack the r outputs: shared alpha columns, per-output numerator columns
+    A = np.zeros((rows * r, n_unk))
+    b = np.empty(rows * r)
+    for l in range(r):
+        sl = slice(l * rows, (l + 1) * rows)
+        target = W[k0:, l].copy()
+        for f in range(1, p + 1):
+            lag = W[k0 - f: N - f, l]
+            if np.isnan(fixed[f - 1]):
+                A[sl, int(np.flatnonzero(free == f - 1)[0])] = lag
+            else:
+                target -= fixed[f - 1] * lag
+        for i in range(1, n_beta + 1):
+            for j in range(m):
+                col = free.size + ((i - 1) * r + l) * m + j
+                A[sl, col] = U[k0 - i: N - i, j]
+        b[sl] = target
+    theta = scipy.linalg.lstsq(A, b, lapack_driver="gelsd")[0]
+    alpha = fixed.copy()
+    alpha[free] = theta[: free.size]
+    beta = theta[free.size:].reshape(n_beta, r, m)
+    return alpha, beta

@@ -51,6 +51,9 @@ class Block:
         Classified as sensor noise (estimated, not regulated).
     info : dict
         Provenance (realization residual, control influence, ...).
+    disturbance : bool
+        An uncontrollable mode kept as part of the plant's output: the regulator counteracts
+        it by feedforward (VI-C case b).
     """
 
     Phi: np.ndarray
@@ -60,6 +63,7 @@ class Block:
     known: bool = False
     noise: bool = False
     info: dict = field(default_factory=dict)
+    disturbance: bool = False
 
     @property
     def alpha(self) -> np.ndarray:
@@ -137,6 +141,11 @@ class ModalModel:
             k += ni
         return out
 
+    def disturbance_states(self) -> list[int]:
+        """States of the uncontrollable blocks kept as plant modes (VI-C case b)."""
+        return [i for b, idx in zip(self.blocks, self.block_states(), strict=True)
+                if b.disturbance for i in idx]
+
     def noise_states(self) -> list[int]:
         """States of the blocks classified as sensor noise."""
         return [i for b, idx in zip(self.blocks, self.block_states(), strict=True) if b.noise
@@ -168,7 +177,8 @@ class ModalModel:
     def copy(self) -> ModalModel:
         """An independent copy (blocks copied)."""
         return ModalModel([Block(b.Phi.copy(), b.Gamma.copy(), b.H.copy(), b.label, b.known,
-                                 b.noise, dict(b.info)) for b in self.blocks], self.dt)
+                                 b.noise, dict(b.info), b.disturbance)
+                           for b in self.blocks], self.dt)
 
 
 def _poly_z(alpha) -> np.ndarray:
