@@ -57,3 +57,20 @@ def test_window_min_and_max():
     Yw, Uw = w.records()
     assert Yw.shape == (1001, 1)
     np.testing.assert_allclose(w.estimate([0.9], 1).ravel(), [0.4], atol=1e-12)
+
+
+def test_estimate_increment_is_the_equation_error_imlms_asymptote():
+    """Batch counterpart of IMLMS: exact on noise-free data (known part .5, .7; new mode .9),
+    and the alpha_2 preset is honoured."""
+    from equivsys import combine_denominators
+    from equivsys.identify import estimate_increment
+
+    rng = np.random.default_rng(4)
+    known, inc = np.array([1.2, -0.35]), np.array([1.6, -0.8])
+    beta = rng.standard_normal((4, 2, 2)) * 0.1
+    Y, U = arma_data(combine_denominators(known, inc), beta, 600, rng)
+    a, b = estimate_increment(Y, U, known, 2)
+    np.testing.assert_allclose(a, inc, atol=1e-9)
+    np.testing.assert_allclose(b, beta, atol=1e-9)
+    a, _ = estimate_increment(Y, U, known, 2, alpha_fixed=[np.nan, -0.8])
+    assert a[1] == -0.8 and abs(a[0] - 1.6) < 1e-9
