@@ -88,8 +88,10 @@ def _cmd_reproduce(args) -> int:
             status = 2 if args.target != "all" else status
             continue
         mod, fn = REPRODUCTIONS[target]
-        func = getattr(importlib.import_module(mod), fn)
-        text = func(out, calibrate=True) if args.calibrate and target == "table-6.1" else func(out)
+        module = importlib.import_module(mod)
+        if args.calibrate and target == "table-6.1" and hasattr(module, "calibrate"):
+            print(module.calibrate(out))
+        text = getattr(module, fn)(out)
         print(text)
     print(f"wrote {out}")
     return status

@@ -31,3 +31,12 @@ def test_sigma_c_decreases_with_modes(runs, capsys):
     assert s[0] > s[1] > s[2]
     # calibrated setting: spec 03 section 3.4's .368 / .352 / .294 divided by 2
     assert s == pytest.approx([0.184, 0.176, 0.147], abs=0.003)
+
+
+def test_vi_b_mimo_exact_below_siso(runs):
+    """Spec 03 section 3.5: the second collocated pair adds damping; the exact-model MIMO loop
+    follows better (per output) than the SISO exact-3 loop (thesis .038 vs .083). The IMLMS-built
+    MIMO model (thesis .051) is not implemented yet (docs/chapter6.md)."""
+    mimo = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
+    assert mimo["closed_loop_stable"]
+    assert mimo["sigma_c_per_output"] < runs[3].metrics["sigma_c_per_output"]

@@ -301,6 +301,8 @@ def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y
 
     m = {"samples": int(rec.t.size), "sigma_c": sig(np.ones(rec.t.size, bool)),
          "sigma_c_normalization": normalization}
+    # sigma_c sums the squares over the outputs (spec 02 section 8.1); per output it is / sqrt(r)
+    m["sigma_c_per_output"] = m["sigma_c"] / np.sqrt(rec.y.shape[1])
     e_plant = rec.y_com - rec.y_plant
     m["rms_plant_error"] = float(np.sqrt(np.mean(np.sum(e_plant**2, axis=1))))
     m["rms_sensor_error"] = float(np.sqrt(np.mean(np.sum((rec.y_com - rec.y) ** 2, axis=1))))
