@@ -14,6 +14,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
+	$(PY) -m equivsys run spacecraft-model-building --out $(OUT)/spacecraft-model-building
+	$(PY) -m equivsys reproduce table-6.1 --out $(OUT)
 	$(PY) -m equivsys run first-order-demo --out $(OUT)/first-order-demo
 	$(PY) -m equivsys reproduce table-3.2 --out $(OUT)
 

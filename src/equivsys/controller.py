@@ -133,7 +133,7 @@ class AdaptiveController:
         self._skipping = False
         self.last_prediction = None
         self.trace: dict[str, list] = {"t": [], "sigma_c": [], "sigma_i": [], "sigma_lms": [],
-                                       "theta": [], "b11": []}
+                                       "theta": [], "n_alpha": [], "b11": []}
 
     # -- construction from a scenario -------------------------------------------------------
     @classmethod
@@ -228,6 +228,7 @@ class AdaptiveController:
         for key in ("sigma_c", "sigma_i", "sigma_lms"):
             tr[key].append(vals[key])
         tr["theta"].append(theta)
+        tr["n_alpha"].append(int(np.size(self.identifier.alpha)))
         tr["b11"].append(self._b11() if self.update_kind == "gamma" else np.nan)
         st = SupervisorState(t=t, t_mod=self._t_mod, sigma_c=vals["sigma_c"],
                              sigma_i=vals["sigma_i"], sigma_i_prev=self._sigma_i_prev,

@@ -133,6 +133,15 @@ def _write_all(result, out: Path, figures: bool) -> None:
         cols += [result.history.y_pred, result.history.error]
         header += [f"y_pred_{i + 1}" for i in range(r)] + [f"error_{i + 1}" for i in range(r)]
     atomic_write_text(out / "timeseries.csv", _csv(header, np.hstack(cols)))
+    if result.trace is not None and result.trace["t"]:
+        tr = result.trace
+        buf = io.StringIO()
+        buf.write("t,name,value\n")
+        for tk, th, na in zip(tr["t"], tr["theta"], tr["n_alpha"], strict=True):
+            nb = (len(th) - na) // (r * m)
+            for name, v in zip(parameter_names(na, nb, r, m, "alpha_f"), th, strict=True):
+                buf.write(f"{tk:.17g},{name},{v:.17g}\n")
+        atomic_write_text(out / "parameters.csv", buf.getvalue())
     if result.history is not None:
         h = result.history
         N = h.alpha.shape[0]

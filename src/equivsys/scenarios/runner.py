@@ -58,6 +58,9 @@ class Result:
         Seed of the random generator.
     record : Record or None
         The closed-loop log (plant and sensor outputs, model prediction, figures of merit).
+    trace : dict or None
+        The adaptive controller's decision-tick history (t, figures of merit, identifier
+        parameters ``theta`` with ``n_alpha`` denominator entries first).
     """
 
     t: np.ndarray
@@ -72,6 +75,7 @@ class Result:
     scenario: Scenario | None = None
     seed: int = 0
     record: object | None = None
+    trace: dict | None = None
 
 
 def build_plant(scenario: Scenario, modes=None) -> StateSpace:
@@ -240,7 +244,10 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> 
         if "supervisor" in scenario.data:
             from equivsys.scenarios.adaptive import run_adaptive
 
-            rec, _, metrics = run_adaptive(scenario, seed, progress)
+            rec, ctl, metrics = run_adaptive(scenario, seed, progress)
+            return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
+                          metrics=metrics, scenario=scenario, seed=seed, record=rec,
+                          trace=ctl.trace)
         else:
             from equivsys.scenarios.closed_loop import run_closed_loop
 
