@@ -280,7 +280,8 @@ class AdaptiveController:
         d = self.design
         comp = design_compensator(Phi, Gamma, H, d["rho_filter"], rho or self.rho,
                                   Q=Q, Qu=d.get("Qu"), noise_states=noise or None,
-                                  disturbance_states=disturbance or None)
+                                  disturbance_states=disturbance or None,
+                                  setpoint=d.get("setpoint", "pinv"))
         # the regulator is judged on the states it regulates: noise and disturbance modes are
         # uncontrollable and keep their own (possibly undamped) eigenvalues in Phi - Gamma C
         p = list(comp.regulated_states)

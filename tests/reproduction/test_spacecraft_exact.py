@@ -40,3 +40,15 @@ def test_vi_b_mimo_exact_below_siso(runs):
     mimo = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     assert mimo["closed_loop_stable"]
     assert mimo["sigma_c_per_output"] < runs[3].metrics["sigma_c_per_output"]
+
+
+def test_vi_b_mimo_imlms_built_pinned(runs):
+    """Spec 03 section 3.5: exact < IMLMS holds; 'both below the SISO values' is not reached for
+    the IMLMS-built MIMO model (per-output sigma_c .257 against SISO exact-3 .147; identified
+    modes .93 and 2.37 rad/unit, 7 % and 6 % low with the untuned SISO step sizes). Pinned;
+    docs/chapter6.md explains."""
+    imlms = run_scenario(load_scenario("spacecraft-mimo")).metrics
+    exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
+    assert imlms["closed_loop_stable"]
+    assert exact["sigma_c_per_output"] < imlms["sigma_c_per_output"]
+    assert imlms["sigma_c_per_output"] == pytest.approx(0.257, abs=0.01)

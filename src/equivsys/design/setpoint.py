@@ -41,7 +41,7 @@ from equivsys.design.checks import SetpointError
 
 __all__ = ["SetpointPartition", "setpoint_partition", "setpoint_gain", "SETPOINT_METHODS"]
 
-SETPOINT_METHODS = ("pinv", "constrained")
+SETPOINT_METHODS = ("pinv", "constrained", "pinv-always")
 #: Reciprocal condition number below which the square set-point matrix counts as singular.
 SINGULAR_RCOND = 1e-12
 
@@ -87,9 +87,12 @@ def setpoint_partition(
         Output matrix.
     L : array_like, shape (r, m), optional
         Direct feed-through (zero for the unit-delay ARMA models).
-    method : {"pinv", "constrained"}
+    method : {"pinv", "constrained", "pinv-always"}
         Generalization used when ``r > m``; ``r = m`` uses the inverse and ``r < m`` the
-        pseudo-inverse (exact there) whatever the method.
+        pseudo-inverse (exact there) whatever the method. ``"pinv-always"`` uses the
+        pseudo-inverse in every case, also when the matrix is singular (a least-squares,
+        minimum-norm set point, e.g. for a MIMO model whose modes cannot separate the
+        outputs; not in the thesis).
 
     Returns
     -------
@@ -119,6 +122,9 @@ def setpoint_partition(
     M = np.block([[Phi - np.eye(n), Gamma], [H, Lm]])
     rhs = np.vstack([np.zeros((n, r)), np.eye(r)])
     sv = np.linalg.svd(M, compute_uv=False)
+    if method == "pinv-always":
+        Z = np.linalg.pinv(M) @ rhs
+        return SetpointPartition(Z[:n].copy(), Z[n:].copy())
     if r <= m and sv[-1] <= SINGULAR_RCOND * sv[0]:
         raise SetpointError(
             "set-point matrix [[Phi - I, Gamma], [H, L]] is singular (smallest singular value "

@@ -121,7 +121,8 @@ def build_compensator(scenario: Scenario) -> Compensator:
         if d is None:
             raise ScenarioError(f"{scenario.source}: design: required for source = 'design'")
         return design_compensator(model.A, model.B, model.H, d["rho_filter"],
-                                  d["rho_regulator"], Q=d.get("Q"), Qu=d.get("Qu"))
+                                  d["rho_regulator"], Q=d.get("Q"), Qu=d.get("Qu"),
+                                  setpoint=d.get("setpoint", "pinv"))
     except ScenarioError:
         raise
     except (ValueError, TypeError) as exc:

@@ -281,7 +281,8 @@ SCHEMA: dict[str, Key | Table] = {
             "Q": Key("matrix", doc="state weight (n, n), replaces rho_C H'H"),
             "Qu": Key("array", doc="input weight: a number (times I) or an (m, m) matrix"),
             "setpoint": Key(
-                "str", choices=("pinv", "constrained"), doc="set-point generalization for r > m"
+                "str", choices=("pinv", "constrained", "pinv-always"),
+                doc="set-point generalization (r > m, or singular: pinv-always)"
             ),
         },
         doc="compensator design weights (spec 02 section 7, equivsys.design)",
