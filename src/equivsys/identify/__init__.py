@@ -1,9 +1,12 @@
 """Recursive identification (spec 01): MIMO LMS, IMLMS, batch numerator least squares, RLS.
 
 ``LMS`` and ``IMLMS`` share one compiled kernel (``_kernels``); ``RLS`` is the baseline a user
-would otherwise pick; ``estimate_numerator`` is the batch numerator of eqs 2.52-2.63.
+would otherwise pick; ``run_batch`` advances many independent LMS/IMLMS filters together (SIMD
+across cases, threads across blocks); ``estimate_numerator`` is the batch numerator of eqs
+2.52-2.63.
 """
 
+from equivsys.identify.batch import BatchResult, run_batch
 from equivsys.identify.imlms import IMLMS
 from equivsys.identify.lms import LMS
 from equivsys.identify.numerator import (
@@ -21,6 +24,8 @@ __all__ = [
     "IMLMS",
     "RLS",
     "History",
+    "run_batch",
+    "BatchResult",
     "estimate_numerator",
     "estimate_increment",
     "NumeratorWindow",

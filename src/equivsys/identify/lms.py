@@ -55,11 +55,23 @@ class _LmsCore(RecursiveFilter):
             if ai.shape != (p,):
                 raise ValueError(f"alpha0: expected shape ({p},), got {ai.shape}")
             ai = ai / ratio
-        self._ai = np.ascontiguousarray(ai, dtype=np.float64)
-        self._beta = np.ascontiguousarray(self._initial_beta(beta0))
+        beta = self._initial_beta(beta0)
+        # One packed buffer holds the state and the constants (issue 8: a streaming update()
+        # passes one array to the compiled step); the named arrays are views into it.
+        lay = _kernels.lms_layout(nf, p, n_beta, self._m, self._r)
+        self._buf = np.zeros(lay["size"])
+        values = dict(ai=ai, beta=beta, XS=self._XS, US=self._US, af=alpha_fixed,
+                      mua=self._mua, mub=self._mub, ysr=self._ysr, yst=self._yst, us=self._us)
+        for name, val in values.items():
+            off, shape = lay[name]
+            view = self._buf[off:off + int(np.prod(shape))].reshape(shape)
+            view[...] = val
+            setattr(self, "_" + name, view)
         self._init = (self._ai.copy(), self._beta.copy())
-        self._rec1 = (np.empty((1, p)), np.empty((1,) + self._beta.shape),
-                      np.empty((1, self._r)), np.empty((1, self._r)))
+        self._run_k, self._step_k = _kernels.lms_kernels(nf, p, n_beta, self._m, self._r)
+        self._oe = regressor == "output-error"
+        self._phys_alpha = self._alpha_ratio() != 1.0
+        self._phys_beta = bool(np.any(self._yst[:, None] / self._us[None, :] != 1.0))
         self._updates = 0
 
     # -- streaming and batch --------------------------------------------------------------
@@ -85,15 +97,22 @@ class _LmsCore(RecursiveFilter):
         ValueError
             On a wrong shape or a non-finite entry; the filter's state is then unchanged.
         """
-        y, u = self._sample(y, u)
-        rec = self._rec1
-        ups = _kernels.lms_run(y.reshape(1, -1), u.reshape(1, -1), self._af, self._ai,
-                               self._beta, self._XS, self._US, self._mua, self._mub, self._ysr,
-                               self._yst, self._us, self.regressor == "output-error",
-                               self._guard, self._count, *rec)
+        # Fast path: contiguous float64 vectors go straight to the fixed-signature step kernel,
+        # which checks shapes and finiteness before touching the state (-1 on failure);
+        # anything else (lists, scalars, other dtypes, strided views) raises TypeError in the
+        # dispatcher and is validated and converted by _sample, as before.
+        out = np.empty(2 * self._r)
+        try:
+            ups = self._step_k(self._buf, y, u, out, self._count, self._oe, self._guard)
+        except TypeError:
+            y, u = self._sample(y, u)
+            ups = self._step_k(self._buf, y, u, out, self._count, self._oe, self._guard)
+        if ups < 0:  # wrong shape or non-finite: nothing changed; raise the validator's error
+            self._sample(y, u)
+            raise ValueError("y, u: entries must be finite")  # pragma: no cover
         self._updates += ups
         self._count += 1
-        return rec[2][0].copy(), rec[3][0].copy()
+        return out[: self._r], out[self._r:]
 
     def run(self, Y, U) -> History:
         """Process a whole record in one compiled call; identical to N calls of :meth:`update`.
@@ -116,14 +135,15 @@ class _LmsCore(RecursiveFilter):
         H_beta = np.empty((N,) + self._beta.shape)
         H_yp = np.empty((N, self._r))
         H_err = np.empty((N, self._r))
-        ups = _kernels.lms_run(Y, U, self._af, self._ai, self._beta, self._XS, self._US,
-                               self._mua, self._mub, self._ysr, self._yst, self._us,
-                               self.regressor == "output-error", self._guard, self._count,
-                               H_ai, H_beta, H_yp, H_err)
+        ups = self._run_k(Y, U, self._af, self._ai, self._beta, self._XS, self._US,
+                          self._mua, self._mub, self._ysr, self._yst, self._us, self._oe,
+                          self._guard, self._count, H_ai, H_beta, H_yp, H_err)
         self._count += N
         self._updates += ups
-        return History(alpha=H_ai * self._alpha_ratio(), beta=self._beta_to_phys(H_beta),
-                       y_pred=H_yp, error=H_err, updates=int(ups))
+        # x * 1.0 == x bit for bit: skip the unit conversion when every factor is 1
+        alpha = H_ai * self._alpha_ratio() if self._phys_alpha else H_ai
+        beta = self._beta_to_phys(H_beta) if self._phys_beta else H_beta
+        return History(alpha=alpha, beta=beta, y_pred=H_yp, error=H_err, updates=int(ups))
 
     def reset(self) -> None:
         """Restore the initial coefficients and empty the stores."""

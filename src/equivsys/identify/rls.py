@@ -94,6 +94,7 @@ class RLS(RecursiveFilter):
         self._P = np.eye(self._theta.size) * p0
         self._init = (self._theta.copy(), self._P.copy())
         nt = self._theta.size
+        self._run_k = _kernels.rls_kernel(n, n_beta, self._m, self._r)
         self._rec1 = (np.empty((1, nt)), np.empty((1, self._r)), np.empty((1, self._r)))
 
     def update(self, y, u) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +114,7 @@ class RLS(RecursiveFilter):
         """
         y, u = self._sample(y, u)
         rec = self._rec1
-        _kernels.rls_run(y.reshape(1, -1), u.reshape(1, -1), self._theta, self._P, self._XS,
+        self._run_k(y.reshape(1, -1), u.reshape(1, -1), self._theta, self._P, self._XS,
                          self._US, self._ysr, self._yst, self._us,
                          self.regressor == "output-error", self.forgetting, *rec)
         self._count += 1
@@ -139,7 +140,7 @@ class RLS(RecursiveFilter):
         H_theta = np.empty((N, self._theta.size))
         H_yp = np.empty((N, self._r))
         H_err = np.empty((N, self._r))
-        _kernels.rls_run(Y, U, self._theta, self._P, self._XS, self._US, self._ysr, self._yst,
+        self._run_k(Y, U, self._theta, self._P, self._XS, self._US, self._ysr, self._yst,
                          self._us, self.regressor == "output-error", self.forgetting, H_theta,
                          H_yp, H_err)
         self._count += N
