@@ -155,6 +155,40 @@ class AdaptiveController:
 
         return controller_from_scenario(scenario)
 
+    # -- checkpoints ---------------------------------------------------------------------------
+    def save_state(self, path) -> None:
+        """Save the complete state (identifier, compensator, model, supervisor, merit, trace).
+
+        Written as ``path.json`` + ``path.npz`` (versioned, never pickle; see
+        :mod:`equivsys.state`). Loading it and continuing gives the same outputs, bit for bit.
+
+        Parameters
+        ----------
+        path : path-like
+            File name without suffix.
+        """
+        from equivsys.state import save_state
+
+        save_state(self, path, "adaptive-controller")
+
+    @classmethod
+    def load_state(cls, path) -> AdaptiveController:
+        """Restore a controller saved by :meth:`save_state`.
+
+        Parameters
+        ----------
+        path : path-like
+            File name without suffix.
+
+        Returns
+        -------
+        AdaptiveController
+            The controller, ready to continue with :meth:`step`.
+        """
+        from equivsys.state import load_state
+
+        return load_state(path, "adaptive-controller")
+
     # -- per sample ---------------------------------------------------------------------------
     @property
     def y_pred(self) -> np.ndarray:
