@@ -42,6 +42,8 @@ __all__ = [
 
 def _finite_array(value, name: str, ndim: int | None = None, dtype=float) -> np.ndarray:
     """Return ``value`` as a new finite float array, or raise naming ``name``."""
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name}: expected real numbers, got complex values")
     try:
         arr = np.array(value, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:

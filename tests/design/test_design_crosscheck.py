@@ -41,7 +41,8 @@ def check(ours, ref, res_ours, res_ref) -> str:
         assert rel(ours, ref) <= RTOL
         return "strict"
     assert res_ours <= res_ref
-    assert rel(ours, ref) <= 1e-6
+    # the reference's own Riccati residual bounds how closely it can be matched
+    assert rel(ours, ref) <= max(1e-6, 10 * res_ref)
     return "reference inaccurate"
 
 
