@@ -1,0 +1,255 @@
+"""Issue 8 benchmark suite: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
+
+Everything is measured in the same run (best of N, load average reported): the C reference is
+built here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/. Results go to
+benchmarks/results.json (atomically) with the machine's description; readme_section.py turns
+that file into the README's performance section.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).parent
+BUILD = HERE / "build"
+SIZES = [(1, 1, 1), (2, 1, 1), (2, 2, 2), (6, 1, 1), (6, 2, 2), (10, 2, 2)]
+N_REC = 20_000  # record length of the kernel timings (history fits in L2, as in C)
+
+
+def _best(fn, repeats=7):
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def machine() -> dict:
+    cpu = platform.processor()
+    try:
+        for ln in open("/proc/cpuinfo"):
+            if ln.startswith("model name"):
+                cpu = ln.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return dict(cpu=cpu, cores=os.cpu_count(), machine=platform.machine(),
+                python=platform.python_version(), numpy=np.__version__, numba=numba.__version__,
+                loadavg=list(os.getloadavg()), time=time.strftime("%Y-%m-%dT%H:%M:%S"))
+
+
+def c_reference(n, m, r, N=N_REC) -> float:
+    BUILD.mkdir(exist_ok=True)
+    exe = BUILD / f"lms_ref_{n}_{m}_{r}"
+    subprocess.run(["gcc", "-O3", "-march=native", f"-DNN={n}", f"-DMM={m}", f"-DRR={r}",
+                    str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe), str(N), "50"], check=True, capture_output=True, text=True)
+    return float(out.stdout.split()[0])
+
+
+def kernel_ns(n, m, r, N=N_REC) -> tuple[float, float]:
+    from equivsys.identify import LMS, _kernels
+
+    rng = np.random.default_rng(0)
+    Y, U = rng.standard_normal((N, r)) - 0.0, rng.standard_normal((N, m))
+    run_k, _ = _kernels.lms_kernels(0, n, n, m, r)
+    H = (np.zeros((N, n)), np.zeros((N, n, r, m)), np.zeros((N, r)), np.zeros((N, r)))
+    z = lambda *s: np.zeros(s)  # noqa: E731
+    args = lambda: (Y, U, z(0), z(n), z(n, r, m), z(n, r), z(n, m), np.full(n, 1e-4),  # noqa: E731
+                    np.full(n, 1e-4), np.ones(r), np.ones(r), np.ones(m), False, 0, 0, *H)
+    run_k(*args())
+    t_k = _best(lambda: run_k(*args()), 30) / N * 1e9
+    t_run = _best(lambda: LMS(n, m, r, mu=1e-4).run(Y, U), 15) / N * 1e9
+    return t_k, t_run
+
+
+def numpy_ns(n, m, r, N=3000) -> float:
+    sys.path.insert(0, str(HERE))
+    from bench_identify import numpy_lms_loop
+
+    rng = np.random.default_rng(0)
+    Y, U = rng.standard_normal((N, r)), rng.standard_normal((N, m))
+    return _best(lambda: numpy_lms_loop(Y, U, n, 1e-4), 3) / N * 1e9
+
+
+def padasip_ns(n, N=5000) -> float:
+    try:
+        import padasip as pa
+    except ImportError:
+        return float("nan")
+    rng = np.random.default_rng(0)
+    Y, U = rng.standard_normal(N), rng.standard_normal(N)
+    X = np.zeros((N, 2 * n))
+    for i in range(1, n + 1):
+        X[i:, i - 1] = Y[:N - i]
+        X[i:, n + i - 1] = U[:N - i]
+
+    def go():
+        flt = pa.filters.FilterLMS(n=2 * n, mu=2e-4, w=np.zeros(2 * n))
+        for k in range(N):
+            flt.adapt(Y[k], X[k])
+
+    return _best(go, 3) / N * 1e9
+
+
+def update_ns(n, m, r, calls=50_000) -> float:
+    from equivsys.identify import LMS
+
+    f = LMS(n, m, r, mu=1e-4)
+    y, u = np.ones(r) * 0.1, np.ones(m)
+    up = f.update
+    up(y, u)
+
+    def go():
+        for _ in range(calls):
+            up(y, u)
+
+    return _best(go, 7) / calls * 1e9
+
+
+def batch_and_ceiling(B=10_000, N=2_000) -> dict:
+    import numba as nb
+
+    from equivsys.identify import run_batch
+
+    rng = np.random.default_rng(0)
+    Y, U = rng.standard_normal((B, N)), rng.standard_normal((B, N))
+    run_batch(Y[:16, :100], U[:16, :100], 2, mu=1e-3)
+    t = _best(lambda: run_batch(Y, U, 2, mu=1e-3), 7)
+
+    @nb.njit(parallel=True, cache=False)
+    def stream(a, b):  # read both inputs once: the bandwidth the batch engine needs
+        s = np.zeros(a.shape[0])
+        for i in nb.prange(a.shape[0]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] + b[i, k]
+            s[i] = acc
+        return s
+
+    stream(Y[:4], U[:4])
+    tc = _best(lambda: stream(Y, U), 7)
+    fs = B * N / t
+    ceil = B * N / tc
+    return dict(filters=B, samples=N, threads=nb.get_num_threads(), filter_samples_per_s=fs,
+                read_bandwidth_GBps=2 * 8 * B * N / tc / 1e9, ceiling_filter_samples_per_s=ceil,
+                fraction_of_ceiling=fs / ceil)
+
+
+def redesign_ms(reps=200) -> dict:
+    from equivsys import ArmaModel
+    from equivsys.design import design_compensator
+    from equivsys.design.fast import redesign
+    from equivsys.realize import realize
+
+    out = {}
+    rng = np.random.default_rng(0)
+    for n in (2, 6, 12, 20):
+        poles = rng.uniform(0.3, 0.9, n) * rng.choice([-1, 1], n)
+        mdl = ArmaModel(-np.poly(poles)[1:], 0.1 * rng.standard_normal((n, 2, 2)))
+
+        def plain(mdl=mdl):
+            rz = realize(mdl)
+            design_compensator(rz.A, rz.B, rz.H, 1e3, 10.0)
+
+        res = {}
+        for name, fn in (("single_thread", lambda mdl=mdl: redesign(mdl, 1e3, 10.0)),
+                         ("default_threads", plain)):
+            fn()
+            ts = []
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                fn()
+                ts.append((time.perf_counter() - t0) * 1e3)
+            res[name] = dict(p50=float(np.percentile(ts, 50)), p99=float(np.percentile(ts, 99)),
+                             max=float(np.max(ts)))
+        out[str(n)] = res
+    return out
+
+
+def jit_first_call() -> dict:
+    code = ("import time,numpy as np;t=time.perf_counter();from equivsys.identify import LMS;"
+            "f=LMS(6,2,2);f.run(np.zeros((10,2)),np.zeros((10,2)));f.update(np.zeros(2),"
+            "np.zeros(2));print(time.perf_counter()-t)")
+    res = {}
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, EQUIVSYS_KERNEL_DIR=d)
+        for name in ("cold_s", "cached_s"):
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                                 text=True, check=True)
+            res[name] = float(out.stdout.split()[-1])
+    return res
+
+
+def _write_json(data: dict) -> None:
+    path = HERE / "results.json"
+    fd, tmp = tempfile.mkstemp(dir=HERE, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2)
+    os.replace(tmp, path)
+
+
+def run() -> str:
+    """Run the issue-8 suite, write benchmarks/results.json and return the printed tables.
+
+    Returns
+    -------
+    str
+        The tables.
+    """
+    data = dict(machine=machine(), kernels=[], update=[])
+    lines = [f"machine: {data['machine']['cpu']}, {data['machine']['cores']} cores, "
+             f"load {data['machine']['loadavg']}",
+             f"LMS ns/sample, record {N_REC} (best of N); ratios to the C reference",
+             f"{'(n,m,r)':>10} {'kernel':>8} {'run()':>8} {'C -O3':>8} {'k/C':>6} "
+             f"{'numpy':>9} {'padasip':>9} {'pad/k':>7}"]
+    for n, m, r in SIZES:
+        tk, trun = kernel_ns(n, m, r)
+        tc = c_reference(n, m, r)
+        tnp = numpy_ns(n, m, r)
+        tpa = padasip_ns(n) if m == r == 1 else float("nan")
+        data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=trun, c_ns=tc,
+                                    numpy_ns=tnp, padasip_ns=tpa, ratio_c=tk / tc,
+                                    padasip_over_kernel=tpa / tk))
+        lines.append(f"{str((n, m, r)):>10} {tk:8.1f} {trun:8.1f} {tc:8.1f} {tk / tc:6.2f} "
+                     f"{tnp:9.0f} {tpa:9.0f} {tpa / tk:7.0f}")
+    lines.append("update() per call, ns (same y, u arrays)")
+    for n, m, r in [(1, 1, 1), (6, 2, 2)]:
+        t = update_ns(n, m, r)
+        data["update"].append(dict(size=[n, m, r], ns=t))
+        lines.append(f"{str((n, m, r)):>10} {t:8.0f}")
+    b = batch_and_ceiling()
+    data["batch"] = b
+    lines.append(f"batch (2,1,1) {b['filters']} filters x {b['samples']} samples, "
+                 f"{b['threads']} threads: {b['filter_samples_per_s']:.3g} filter-samples/s; "
+                 f"read ceiling {b['ceiling_filter_samples_per_s']:.3g} "
+                 f"({b['read_bandwidth_GBps']:.1f} GB/s) -> {b['fraction_of_ceiling']:.0%}")
+    rd = redesign_ms()
+    data["redesign_ms"] = rd
+    lines.append("redesign (realize + K + C + F) ms: single-thread p50/p99 | default p50/p99")
+    for n, v in rd.items():
+        s, d = v["single_thread"], v["default_threads"]
+        lines.append(f"  n={n:>2}: {s['p50']:.3f}/{s['p99']:.3f} | {d['p50']:.3f}/{d['p99']:.3f}")
+    j = jit_first_call()
+    data["jit"] = j
+    lines.append(f"JIT first call LMS(6,2,2) run+update in a fresh process: cold {j['cold_s']:.2f}"
+                 f" s, disk-cached {j['cached_s']:.2f} s")
+    data["machine"]["loadavg_end"] = list(os.getloadavg())
+    _write_json(data)
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(run())

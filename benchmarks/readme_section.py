@@ -1,0 +1,56 @@
+"""Print the README's performance section generated from benchmarks/results.json."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def section(data: dict) -> str:
+    """Markdown performance section for ``data`` (the content of results.json).
+
+    Parameters
+    ----------
+    data : dict
+        As written by benchmarks/bench_kernels.py.
+
+    Returns
+    -------
+    str
+        Markdown text.
+    """
+    mc = data["machine"]
+    L = ["## Performance", "",
+         f"Measured by `make bench` on {mc['cpu']} ({mc['cores']} cores, load average "
+         f"{mc['loadavg'][0]:.2f}), numpy {mc['numpy']}, numba {mc['numba']}, {mc['time']}.", "",
+         "LMS whole-record kernel, ns per sample (C reference: `gcc -O3 -march=native`, fixed "
+         "sizes, same work, built in the same run):", "",
+         "| (n, m, r) | equivsys kernel | `LMS.run()` | C reference | kernel / C | numpy loop "
+         "| padasip |", "|---|---|---|---|---|---|---|"]
+    for k in data["kernels"]:
+        pa = "–" if k["padasip_ns"] != k["padasip_ns"] else f"{k['padasip_ns']:.0f}"
+        L.append(f"| {tuple(k['size'])} | {k['kernel_ns']:.1f} | {k['run_ns']:.1f} | "
+                 f"{k['c_ns']:.1f} | {k['ratio_c']:.2f} | {k['numpy_ns']:.0f} | {pa} |")
+    b = data["batch"]
+    L += ["", f"Batch engine (`equivsys.identify.run_batch`), {b['filters']} (2,1,1) filters × "
+          f"{b['samples']} samples on {b['threads']} threads: {b['filter_samples_per_s']:.3g} "
+          f"filter-samples/s, {b['fraction_of_ceiling']:.0%} of the memory-read ceiling "
+          f"({b['ceiling_filter_samples_per_s']:.3g}, {b['read_bandwidth_GBps']:.1f} GB/s) "
+          "measured in the same run.", ""]
+    u = ", ".join(f"{tuple(x['size'])}: {x['ns'] / 1e3:.2f} µs" for x in data["update"])
+    L += [f"Streaming `update()` per call: {u}.", "",
+          "Redesign (realize + K + C + F), ms, BLAS single-threaded (`equivsys.design.fast`):", "",
+          "| n | p50 | p99 | default threads p50 | default p99 |", "|---|---|---|---|---|"]
+    for n, v in data["redesign_ms"].items():
+        s, d = v["single_thread"], v["default_threads"]
+        L.append(f"| {n} | {s['p50']:.3f} | {s['p99']:.3f} | {d['p50']:.3f} | {d['p99']:.3f} |")
+    j = data["jit"]
+    L += ["", f"JIT: first call in a fresh process {j['cold_s']:.2f} s cold, "
+          f"{j['cached_s']:.2f} s with the on-disk kernel cache."]
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_name("results.json")
+    print(section(json.loads(path.read_text())))
