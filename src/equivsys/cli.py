@@ -62,16 +62,37 @@ def _progress_bar(k: int, n: int) -> None:
 
 def _cmd_run(args) -> int:
     from equivsys.report.run_output import write_run
-    from equivsys.scenarios import ScenarioError, load_scenario, run_scenario
+    from equivsys.scenarios import (
+        RunInterrupted,
+        ScenarioError,
+        load_scenario,
+        resume_run,
+        run_scenario,
+    )
+    from equivsys.state import StateFileError
 
+    if (args.scenario is None) == (args.resume is None):
+        print("equivsys: error: give a SCENARIO or --resume DIR (not both)", file=sys.stderr)
+        return 2
     try:
-        sc = load_scenario(args.scenario)
-        res = run_scenario(sc, seed=args.seed, progress=_progress_bar)
-    except ScenarioError as exc:
+        if args.resume is not None:
+            out = Path(args.resume)
+            res = resume_run(out, progress=_progress_bar, checkpoint_every=args.checkpoint_every)
+        else:
+            sc = load_scenario(args.scenario)
+            out = Path(args.out) if args.out else Path("results") / sc.name
+            ck = out if args.checkpoint_every is not None else None
+            res = run_scenario(sc, seed=args.seed, progress=_progress_bar, checkpoint_dir=ck,
+                               checkpoint_every=args.checkpoint_every)
+    except (ScenarioError, StateFileError) as exc:
         print(f"equivsys: error: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.out else Path("results") / sc.name
+    except RunInterrupted as exc:
+        print(f"equivsys: {exc}", file=sys.stderr)
+        return 130
     write_run(res, out)
+    for suffix in (".json", ".npz"):  # the run is complete: its checkpoint is obsolete
+        (out / f"checkpoint{suffix}").unlink(missing_ok=True)
     for k, v in res.metrics.items():
         print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
     print(f"wrote {out}")
@@ -129,7 +150,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="built-in scenarios and reproductions").set_defaults(
         func=_cmd_list)
     run = sub.add_parser("run", help="run a scenario (built-in name or FILE.toml)")
-    run.add_argument("scenario")
+    run.add_argument("scenario", nargs="?")
+    run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from DIR")
+    run.add_argument("--checkpoint-every", type=float, metavar="SECONDS",
+                     help="checkpoint a closed-loop run every SECONDS of wall-clock time "
+                          "(and on Ctrl-C) into its output folder")
     run.add_argument("--out", help="output folder (default results/NAME)")
     run.add_argument("--seed", type=int, help="override the scenario's seed")
     run.set_defaults(func=_cmd_run)

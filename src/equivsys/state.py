@@ -33,7 +33,7 @@ def _allowed() -> dict[str, type]:
     from equivsys.design import Compensator
     from equivsys.identify import IMLMS, LMS, RLS, NumeratorWindow
     from equivsys.models import ArmaModel, StateSpace
-    from equivsys.sim.loop import Record
+    from equivsys.sim.loop import Record, Simulation
     from equivsys.sim.plants import Fault, Plant
     from equivsys.sim.sensors import Sensor
     from equivsys.supervise.assembly import Block, ModalModel
@@ -42,8 +42,9 @@ def _allowed() -> dict[str, type]:
     from equivsys.supervise.merit import MeritTracker, RunningRMS
 
     classes = [AdaptiveController, Compensator, LMS, IMLMS, RLS, NumeratorWindow, ArmaModel,
-               StateSpace, Record, Fault, Plant, Sensor, Block, ModalModel, ConvergenceMonitor,
-               DivergenceMonitor, SupervisorConfig, MeritTracker, RunningRMS]
+               StateSpace, Record, Simulation, Fault, Plant, Sensor, Block, ModalModel,
+               ConvergenceMonitor, DivergenceMonitor, SupervisorConfig, MeritTracker,
+               RunningRMS]
     return {f"{c.__module__}.{c.__qualname__}": c for c in classes}
 
 

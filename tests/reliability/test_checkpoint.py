@@ -75,3 +75,56 @@ def test_state_file_cannot_name_arbitrary_classes(tmp_path):
     (tmp_path / "c.json").write_text(json.dumps(doc))
     with pytest.raises(StateFileError, match="not allowed"):
         AdaptiveController.load_state(tmp_path / "c")
+
+
+@pytest.mark.parametrize("name", ["spacecraft-model-building", "helicopter-failure",
+                                  "dutch-roll-bias"])
+def test_run_checkpoint_resume_bit_identical(tmp_path, name):
+    """A run stopped at random samples and resumed gives the uninterrupted record exactly (the
+    checkpoint holds plant, sensor, generators, controller and the partial record)."""
+    from equivsys.scenarios import RunInterrupted, resume_run, run_scenario
+
+    sc = load_scenario(name)
+    ref = run_scenario(sc)
+    rng = np.random.default_rng(11)
+    for stop in rng.integers(1, ref.t.size, size=3):
+        folder = tmp_path / f"{name}-{stop}"
+        with pytest.raises(RunInterrupted):
+            run_scenario(sc, checkpoint_dir=folder, stop_at=int(stop))
+        res = resume_run(folder)
+        for field in ("y", "y_plant", "u", "y_model"):
+            assert np.array_equal(getattr(res.record, field), getattr(ref.record, field),
+                                  equal_nan=True), (stop, field)
+        assert res.metrics == ref.metrics
+
+
+def test_cli_resume(tmp_path, capsys):
+    from equivsys.cli import main
+    from equivsys.scenarios import RunInterrupted, run_scenario
+
+    folder = tmp_path / "run"
+    with pytest.raises(RunInterrupted):
+        run_scenario(load_scenario("dutch-roll-bias"), checkpoint_dir=folder, stop_at=777)
+    assert main(["run", "--resume", str(folder)]) == 0
+    assert (folder / "timeseries.csv").is_file() and not (folder / "checkpoint.json").exists()
+    ref = tmp_path / "ref"
+    assert main(["run", "dutch-roll-bias", "--out", str(ref)]) == 0
+    assert (ref / "timeseries.csv").read_bytes() == (folder / "timeseries.csv").read_bytes()
+    assert main(["run", "--resume", str(tmp_path / "nothing")]) == 2
+
+
+def test_ctrl_c_leaves_a_checkpoint(tmp_path):
+    """Ctrl-C during a run with a checkpoint folder saves the state; resuming completes it."""
+    from equivsys.scenarios import RunInterrupted, resume_run, run_scenario
+
+    sc = load_scenario("dutch-roll-bias")
+
+    def interrupt(k, n):
+        if k > 900:
+            raise KeyboardInterrupt
+
+    with pytest.raises(RunInterrupted) as info:
+        run_scenario(sc, progress=interrupt, checkpoint_dir=tmp_path, checkpoint_every=3600.0)
+    assert 900 < info.value.k < 1000
+    res = resume_run(tmp_path)
+    assert np.array_equal(res.record.u, run_scenario(sc).record.u)

@@ -15,6 +15,11 @@ from equivsys.scenarios.loader import (
 
 __all__ = ["Scenario", "ScenarioError", "builtin_scenarios", "load_scenario", "validate"]
 
-from equivsys.scenarios.runner import Result, run_scenario  # noqa: E402
+from equivsys.scenarios.runner import (  # noqa: E402
+    Result,
+    RunInterrupted,
+    resume_run,
+    run_scenario,
+)
 
-__all__ += ["Result", "run_scenario"]
+__all__ += ["Result", "RunInterrupted", "resume_run", "run_scenario"]

@@ -14,17 +14,12 @@ from equivsys.controller import AdaptiveController
 from equivsys.identify import IMLMS, LMS
 from equivsys.models import discretize, theoretical_arma
 from equivsys.scenarios.closed_loop import (
-    build_command,
     build_compensator,
     continuous_plant,
     plant_modes,
-    score,
 )
 from equivsys.scenarios.loader import Scenario, ScenarioError
-from equivsys.sim.loop import simulate
-from equivsys.sim.plants import Fault, Plant, modal_plant
-from equivsys.sim.sensors import Sensor
-from equivsys.sim.signals import sample_times
+from equivsys.sim.plants import modal_plant
 from equivsys.supervise.assembly import Block, ModalModel, known_numerator, prior_numerator
 from equivsys.supervise.config import SupervisorConfig
 
@@ -160,29 +155,10 @@ def run_adaptive(scenario: Scenario, seed: int, progress=None):
         As :func:`~equivsys.scenarios.closed_loop.score`, plus the number of changes and
         skipped samples.
     """
-    d = scenario.data
-    dt = 1.0 / d["sampling"]["rate_hz"]
-    t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
-    ss = continuous_plant(scenario)
-    plant_rng, sensor_rng = (np.random.default_rng(s)
-                             for s in np.random.SeedSequence(seed).spawn(2))
-    integ = d.get("integration", {})
-    faults = [Fault(t=f["t"], A=f.get("A"), B=f.get("B"), B_scale=f.get("B_scale"),
-                    u_min=f.get("u_min"), u_max=f.get("u_max")) for f in d.get("faults", [])]
-    plant = Plant(ss, dt, x0=d["plant"].get("x0"), method=integ.get("method", "zoh"),
-                  substeps=integ.get("substeps", 1), faults=faults,
-                  process_noise_std=d["plant"].get("process_noise_std", 0.0), rng=plant_rng)
-    sen = d.get("sensor", {})
-    sensor = Sensor(ss.r, sen.get("bias", 0.0), sen.get("amplitude", 0.0), sen.get("omega", 0.0),
-                    sen.get("noise_std", 0.0), rng=sensor_rng)
-    ctl = controller_from_scenario(scenario)
-    command = build_command(scenario, t, ss.r)
-    rec = simulate(plant, ctl, command, sensor=sensor, progress=progress)
-    rec.events = sorted(rec.events + ctl.events, key=lambda e: e["t"])
-    cmd = d.get("command", {})
-    metrics = score(scenario, rec, ctl.compensator, ss, dt, cmd.get("y_amp", 1.0),
-                    d.get("merit", {}).get("normalization", "y_amp"))
-    metrics["changes"] = ctl.changes
-    metrics["skipped_samples"] = ctl.skipped
-    metrics["final_order"] = int(ctl.compensator.n)
-    return rec, ctl, metrics
+    from equivsys.scenarios.closed_loop import finish_closed_loop, prepare_closed_loop
+
+    if "supervisor" not in scenario.data:
+        raise ScenarioError(f"{scenario.source}: supervisor: required for an adaptive run")
+    sim = prepare_closed_loop(scenario, seed)
+    sim.run(progress=progress)
+    return finish_closed_loop(scenario, sim)

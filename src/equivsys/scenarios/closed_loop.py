@@ -13,14 +13,15 @@ import numpy as np
 from equivsys.design import Compensator, design_compensator
 from equivsys.models import StateSpace, discretize
 from equivsys.scenarios.loader import Scenario, ScenarioError
-from equivsys.sim.loop import Record, simulate
+from equivsys.sim.loop import Record, Simulation
 from equivsys.sim.plants import Fault, Plant, chain_modes, mass_spring_chain, modal_plant
 from equivsys.sim.sensors import Sensor
 from equivsys.sim.signals import command_pulse, sample_times, step
 from equivsys.supervise.merit import MeritTracker
 
 __all__ = ["continuous_plant", "plant_modes", "design_model", "build_compensator",
-           "build_command", "closed_loop_poles", "damping", "run_closed_loop"]
+           "build_command", "closed_loop_poles", "damping", "build_plant_and_sensor",
+           "prepare_closed_loop", "finish_closed_loop", "run_closed_loop", "score"]
 
 
 def continuous_plant(scenario: Scenario) -> StateSpace:
@@ -213,8 +214,117 @@ def _faults(scenario: Scenario) -> list[Fault]:
     return out
 
 
+def build_plant_and_sensor(scenario: Scenario, seed: int):
+    """The scenario's simulated plant (with faults, integration, process noise) and sensor.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated closed-loop scenario.
+    seed : int
+        Seed; the plant noise and the sensor noise get independent child streams.
+
+    Returns
+    -------
+    plant : Plant
+        At rest (or at ``[plant] x0``).
+    sensor : Sensor
+        With its own random stream.
+    """
+    d = scenario.data
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    ss = continuous_plant(scenario)
+    plant_rng, sensor_rng = (np.random.default_rng(s)
+                             for s in np.random.SeedSequence(seed).spawn(2))
+    integ = d.get("integration", {})
+    try:
+        plant = Plant(ss, dt, x0=d["plant"].get("x0"), method=integ.get("method", "zoh"),
+                      substeps=integ.get("substeps", 1), faults=_faults(scenario),
+                      process_noise_std=d["plant"].get("process_noise_std", 0.0), rng=plant_rng)
+        sen = d.get("sensor", {})
+        sensor = Sensor(ss.r, sen.get("bias", 0.0), sen.get("amplitude", 0.0),
+                        sen.get("omega", 0.0), sen.get("noise_std", 0.0), rng=sensor_rng)
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(f"{scenario.source}: plant: {exc}") from exc
+    return plant, sensor
+
+
+def prepare_closed_loop(scenario: Scenario, seed: int) -> Simulation:
+    """The scenario's sampled-data loop, ready to run (and to checkpoint).
+
+    A scenario with a ``[supervisor]`` table gets an :class:`~equivsys.AdaptiveController`,
+    otherwise its fixed compensator with a figure-of-merit tracker.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated closed-loop scenario.
+    seed : int
+        Seed.
+
+    Returns
+    -------
+    Simulation
+        At sample 0.
+    """
+    d = scenario.data
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
+    plant, sensor = build_plant_and_sensor(scenario, seed)
+    command = build_command(scenario, t, plant.r)
+    if "supervisor" in d:
+        from equivsys.scenarios.adaptive import controller_from_scenario
+
+        return Simulation(plant, controller_from_scenario(scenario), command, sensor=sensor)
+    comp = build_compensator(scenario)
+    if comp.r != plant.r or comp.m != plant.m:
+        raise ScenarioError(f"{scenario.source}: compensator: model has {comp.r} outputs and "
+                            f"{comp.m} inputs, the plant {plant.r} and {plant.m}")
+    mcfg = d.get("merit", {})
+    window = int(round(mcfg["window_s"] / dt)) if "window_s" in mcfg else None
+    merit = MeritTracker(d.get("command", {}).get("y_amp", 1.0),
+                         mcfg.get("normalization", "y_amp"), window)
+    return Simulation(plant, comp, command, sensor=sensor, merit=merit)
+
+
+def finish_closed_loop(scenario: Scenario, sim: Simulation):
+    """Score a finished closed-loop simulation.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario it was prepared from.
+    sim : Simulation
+        Run to the end.
+
+    Returns
+    -------
+    record : Record
+        The log (with the controller's events merged in time order).
+    controller : Compensator or AdaptiveController
+        The controller after the run.
+    metrics : dict
+        From :func:`score` (plus changes and skipped samples for an adaptive controller).
+    """
+    d = scenario.data
+    dt = 1.0 / d["sampling"]["rate_hz"]
+    rec, ctl = sim.record, sim.controller
+    adaptive = hasattr(ctl, "compensator")
+    comp = ctl.compensator if adaptive else ctl
+    if adaptive:
+        rec.events = sorted(rec.events + ctl.events, key=lambda e: e["t"])
+    metrics = score(scenario, rec, comp, continuous_plant(scenario), dt,
+                    d.get("command", {}).get("y_amp", 1.0),
+                    d.get("merit", {}).get("normalization", "y_amp"))
+    if adaptive:
+        metrics["changes"] = ctl.changes
+        metrics["skipped_samples"] = ctl.skipped
+        metrics["final_order"] = int(comp.n)
+    return rec, ctl, metrics
+
+
 def run_closed_loop(scenario: Scenario, seed: int, progress=None):
-    """Run a closed-loop scenario with its fixed compensator.
+    """Run a closed-loop scenario (fixed or adaptive controller) to the end.
 
     Parameters
     ----------
@@ -229,40 +339,14 @@ def run_closed_loop(scenario: Scenario, seed: int, progress=None):
     -------
     record : Record
         The per-sample log.
-    compensator : Compensator
-        The compensator used.
+    controller : Compensator or AdaptiveController
+        The controller after the run.
     metrics : dict
         sigma_c (whole run and per ``[merit] windows``), closed-loop roots and stability.
     """
-    d = scenario.data
-    dt = 1.0 / d["sampling"]["rate_hz"]
-    t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
-    ss = continuous_plant(scenario)
-    plant_rng, sensor_rng = (np.random.default_rng(s)
-                             for s in np.random.SeedSequence(seed).spawn(2))
-    integ = d.get("integration", {})
-    try:
-        plant = Plant(ss, dt, x0=d["plant"].get("x0"), method=integ.get("method", "zoh"),
-                      substeps=integ.get("substeps", 1), faults=_faults(scenario),
-                      process_noise_std=d["plant"].get("process_noise_std", 0.0), rng=plant_rng)
-        sen = d.get("sensor", {})
-        sensor = Sensor(ss.r, sen.get("bias", 0.0), sen.get("amplitude", 0.0),
-                        sen.get("omega", 0.0), sen.get("noise_std", 0.0), rng=sensor_rng)
-    except (ValueError, TypeError) as exc:
-        raise ScenarioError(f"{scenario.source}: plant: {exc}") from exc
-    comp = build_compensator(scenario)
-    if comp.r != ss.r or comp.m != ss.m:
-        raise ScenarioError(f"{scenario.source}: compensator: model has {comp.r} outputs and "
-                            f"{comp.m} inputs, the plant {ss.r} and {ss.m}")
-    cmd = d.get("command", {"type": "none"})
-    y_amp = cmd.get("y_amp", 1.0)
-    mcfg = d.get("merit", {})
-    window = int(round(mcfg["window_s"] / dt)) if "window_s" in mcfg else None
-    merit = MeritTracker(y_amp, mcfg.get("normalization", "y_amp"), window)
-    command = build_command(scenario, t, ss.r)
-    rec: Record = simulate(plant, comp, command, sensor=sensor, merit=merit, progress=progress)
-    metrics = score(scenario, rec, comp, ss, dt, y_amp, mcfg.get("normalization", "y_amp"))
-    return rec, comp, metrics
+    sim = prepare_closed_loop(scenario, seed)
+    sim.run(progress=progress)
+    return finish_closed_loop(scenario, sim)
 
 
 def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y_amp: float,

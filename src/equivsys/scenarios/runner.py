@@ -9,6 +9,7 @@ ZOH coefficients of the plant (spec 01 section 11) with the e_p of eqs 3.6/3.7.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -25,7 +26,8 @@ from equivsys.scenarios.loader import Scenario, ScenarioError
 from equivsys.sim.plants import modal_plant, simulate_open_loop
 from equivsys.sim.signals import pulsed_wave, sample_times, square_wave, table_3_1
 
-__all__ = ["Result", "run_scenario", "build_plant", "build_identifier", "true_models"]
+__all__ = ["Result", "run_scenario", "resume_run", "RunInterrupted", "build_plant",
+           "build_identifier", "true_models"]
 
 
 @dataclass
@@ -213,7 +215,99 @@ def _run_identifier(f, Y, U, idf) -> History:
                    updates=sum(p.updates for p in parts))
 
 
-def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> Result:
+class RunInterrupted(Exception):  # noqa: N818 - it is a stop, not an error
+    """A closed-loop run stopped before its end; its checkpoint is at :attr:`checkpoint`.
+
+    Parameters
+    ----------
+    checkpoint : path-like
+        The checkpoint file written.
+    k : int
+        The sample the run stopped before.
+    """
+
+    def __init__(self, checkpoint, k: int):
+        super().__init__(f"run stopped at sample {k}; resume with `equivsys run --resume "
+                         f"{Path(checkpoint).parent}`")
+        self.checkpoint = checkpoint
+        self.k = k
+
+
+CHECKPOINT = "checkpoint"
+
+
+def _save_checkpoint(scenario: Scenario, seed: int, sim, folder) -> Path:
+    from equivsys.state import save_state
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    return save_state({"scenario": scenario.data, "source": scenario.source, "seed": seed,
+                       "sim": sim}, folder / CHECKPOINT, "run-checkpoint")
+
+
+def _run_simulation(scenario, seed, sim, progress, checkpoint_dir, checkpoint_every, stop_at):
+    import time
+
+    from equivsys.scenarios.closed_loop import finish_closed_loop
+
+    hook = None
+    if checkpoint_dir is not None and checkpoint_every is not None:
+        last = [time.monotonic()]
+
+        def hook(s):
+            if time.monotonic() - last[0] >= checkpoint_every:
+                _save_checkpoint(scenario, seed, s, checkpoint_dir)
+                last[0] = time.monotonic()
+
+    try:
+        sim.run(until=stop_at, progress=progress, checkpoint=hook)
+    except KeyboardInterrupt:
+        if checkpoint_dir is None:
+            raise
+        path = _save_checkpoint(scenario, seed, sim, checkpoint_dir)
+        raise RunInterrupted(path, sim.k) from None
+    if not sim.done:
+        if checkpoint_dir is None:
+            raise ValueError("stop_at: stopping early needs a checkpoint_dir to resume from")
+        raise RunInterrupted(_save_checkpoint(scenario, seed, sim, checkpoint_dir), sim.k)
+    rec, ctl, metrics = finish_closed_loop(scenario, sim)
+    return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
+                  metrics=metrics, scenario=scenario, seed=seed, record=rec,
+                  trace=getattr(ctl, "trace", None))
+
+
+def resume_run(folder, progress=None, checkpoint_every: float | None = None) -> Result:
+    """Continue a closed-loop run from the checkpoint in ``folder``.
+
+    The result is bit-identical to an uninterrupted run (the checkpoint holds the plant and
+    sensor states, their random generators, the controller and the partial record).
+
+    Parameters
+    ----------
+    folder : path-like
+        The run's output folder (holding ``checkpoint.json`` and ``checkpoint.npz``).
+    progress : callable, optional
+        ``progress(k, N)``.
+    checkpoint_every : float, optional
+        Keep checkpointing every so many wall-clock seconds.
+
+    Returns
+    -------
+    Result
+        As :func:`run_scenario`.
+    """
+    from equivsys.scenarios.loader import validate
+    from equivsys.state import load_state
+
+    ck = load_state(Path(folder) / CHECKPOINT, "run-checkpoint")
+    scenario = validate(ck["scenario"], ck["source"])
+    return _run_simulation(scenario, int(ck["seed"]), ck["sim"], progress, folder,
+                           checkpoint_every, None)
+
+
+def run_scenario(scenario: Scenario, seed: int | None = None, progress=None, *,
+                 checkpoint_dir=None, checkpoint_every: float | None = None,
+                 stop_at: int | None = None) -> Result:
     """Run a scenario and score it.
 
     Parameters
@@ -224,6 +318,14 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> 
         Overrides the scenario's ``seed`` (default 0 when neither is given).
     progress : callable, optional
         ``progress(k, N)`` during closed-loop runs (for a progress bar).
+    checkpoint_dir : path-like, optional
+        Folder for the closed-loop run's checkpoint (written every ``checkpoint_every``
+        wall-clock seconds, on Ctrl-C, and at ``stop_at``).
+    checkpoint_every : float, optional
+        Wall-clock seconds between checkpoints.
+    stop_at : int, optional
+        Stop before this sample, checkpoint and raise :class:`RunInterrupted` (tests, batch
+        systems with a time limit).
 
     Returns
     -------
@@ -241,19 +343,11 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None) -> 
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     seed = int(scenario.data.get("seed", 0) if seed is None else seed)
     if scenario.data["kind"] == "closed-loop":
-        if "supervisor" in scenario.data:
-            from equivsys.scenarios.adaptive import run_adaptive
+        from equivsys.scenarios.closed_loop import prepare_closed_loop
 
-            rec, ctl, metrics = run_adaptive(scenario, seed, progress)
-            return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
-                          metrics=metrics, scenario=scenario, seed=seed, record=rec,
-                          trace=ctl.trace)
-        else:
-            from equivsys.scenarios.closed_loop import run_closed_loop
-
-            rec, _, metrics = run_closed_loop(scenario, seed, progress)
-        return Result(t=rec.t, y=rec.y, u=rec.u, y_com=rec.y_com, events=rec.events,
-                      metrics=metrics, scenario=scenario, seed=seed, record=rec)
+        sim = prepare_closed_loop(scenario, seed)
+        return _run_simulation(scenario, seed, sim, progress, checkpoint_dir, checkpoint_every,
+                               stop_at)
     rng = np.random.default_rng(seed)
     s = scenario.data["sampling"]
     dt = 1.0 / s["rate_hz"]

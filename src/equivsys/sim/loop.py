@@ -27,7 +27,7 @@ from equivsys.sim.plants import Plant
 from equivsys.sim.sensors import Sensor
 from equivsys.supervise.merit import MeritTracker
 
-__all__ = ["Record", "simulate"]
+__all__ = ["Record", "Simulation", "simulate"]
 
 
 @dataclass
@@ -65,6 +65,150 @@ class Record:
     y_lms: np.ndarray
     merit: dict = field(default_factory=dict)
     events: list = field(default_factory=list)
+
+
+class Simulation:
+    """The sampled-data loop as a resumable object: all its state is data (no closures).
+
+    Parameters
+    ----------
+    plant : Plant
+        The continuous plant (advanced in place).
+    controller : object or None
+        See :func:`simulate`.
+    command : array_like, shape (N, r)
+        Commanded outputs.
+    sensor : Sensor, optional
+        Sensor errors.
+    identifiers : sequence
+        Filters run in parallel with control.
+    merit : MeritTracker, optional
+        Figures of merit (see :func:`simulate`).
+    excitation : array_like, shape (N, m), optional
+        Added to the control or the open-loop input.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from equivsys import StateSpace
+    >>> sim = Simulation(Plant(StateSpace([[-0.5]], [[2.0]], [[1.0]]), 0.2), None,
+    ...                  np.zeros((3, 1)), excitation=np.ones((3, 1)))
+    >>> _ = sim.run(until=1); sim.k
+    1
+    >>> np.round(sim.run().y.ravel(), 4).tolist()
+    [0.0, 0.3807, 0.7251]
+    """
+
+    def __init__(self, plant: Plant, controller, command, *, sensor: Sensor | None = None,
+                 identifiers=(), merit: MeritTracker | None = None, excitation=None):
+        command = np.asarray(command, dtype=float)
+        if command.ndim == 1:
+            command = command[:, None]
+        N = command.shape[0]
+        r, m = plant.r, plant.m
+        if command.shape != (N, r):
+            raise ValueError(f"command: expected shape (N, {r}), got {command.shape}")
+        if excitation is not None:
+            excitation = np.asarray(excitation, dtype=float).reshape(N, m)
+        self.own_merit = merit is not None or not hasattr(controller, "merit")
+        if merit is None and self.own_merit:
+            merit = MeritTracker(1.0, "none")
+        self.plant, self.controller, self.sensor = plant, controller, sensor
+        self.identifiers = list(identifiers)
+        self._merit = merit
+        self.excitation = excitation
+        self.N = N
+        self.k = 0
+        self.record = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
+                             y_com=command.copy(), u=np.empty((N, m)),
+                             y_model=np.full((N, r), np.nan), y_lms=np.full((N, r), np.nan),
+                             merit={k: np.empty(N) for k in ("sigma_lms", "sigma_i", "sigma_c")})
+
+    @property
+    def merit(self) -> MeritTracker:
+        """The figures of merit recorded (the controller's own when it keeps them)."""
+        return self._merit if self.own_merit else self.controller.merit
+
+    @property
+    def done(self) -> bool:
+        """True when every sample has been run."""
+        return self.k >= self.N
+
+    def run(self, until: int | None = None, progress=None, checkpoint=None) -> Record:
+        """Advance the loop to sample ``until`` (default: the end).
+
+        Parameters
+        ----------
+        until : int, optional
+            Stop before this sample index.
+        progress : callable, optional
+            ``progress(k, N)`` every 1 % of the run.
+        checkpoint : callable, optional
+            Called as ``checkpoint(self)`` after each sample; it decides itself when to save
+            (e.g. every few wall-clock seconds).
+
+        Returns
+        -------
+        Record
+            The log (complete once :attr:`done`).
+        """
+        stop = self.N if until is None else min(int(until), self.N)
+        rec, plant, controller = self.record, self.plant, self.controller
+        m = plant.m
+        has_cu = hasattr(controller, "control") and hasattr(controller, "update")
+        merit = self.merit
+        every = max(1, self.N // 100)
+        while self.k < stop:
+            k = self.k
+            t = plant.t
+            yp = plant.output()
+            y = self.sensor.measure(yp, t) if self.sensor is not None else yp
+            ycom = rec.y_com[k]
+            y_model = None
+            if controller is None:
+                u = np.zeros(m) if self.excitation is None else self.excitation[k]
+                u_app = plant.saturate(u)
+            else:
+                if hasattr(controller, "y_pred"):
+                    y_model = np.asarray(controller.y_pred, dtype=float)
+                if has_cu:
+                    u = np.asarray(controller.control(ycom), dtype=float)
+                    if self.excitation is not None:
+                        u = u + self.excitation[k]
+                    u_app = plant.saturate(u)
+                    controller.update(y, u_app)
+                else:
+                    u = np.asarray(controller.step(y, ycom), dtype=float)
+                    if self.excitation is not None:
+                        u = u + self.excitation[k]
+                    u_app = plant.saturate(u)
+            y_lms = getattr(controller, "last_prediction", None)
+            for i, ident in enumerate(self.identifiers):
+                pred, _ = ident.update(y, u_app)
+                if i == 0:
+                    y_lms = pred
+            if self.own_merit:
+                merit.update(y, ycom, y_lms, y_model)
+            plant.step(u_app)
+            rec.t[k] = t
+            rec.y[k] = y
+            rec.y_plant[k] = yp
+            rec.u[k] = u_app
+            if y_model is not None:
+                rec.y_model[k] = y_model
+            if y_lms is not None:
+                rec.y_lms[k] = y_lms
+            vals = merit.values()
+            for key in rec.merit:
+                rec.merit[key][k] = vals[key]
+            self.k = k + 1
+            if progress is not None and (k % every == 0 or k == self.N - 1):
+                progress(k + 1, self.N)
+            if checkpoint is not None:
+                checkpoint(self)
+        if self.done:
+            rec.events = list(plant.events)
+        return rec
 
 
 def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
@@ -107,67 +251,6 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
     >>> np.round(rec.y.ravel(), 4).tolist()
     [0.0, 0.3807, 0.7251]
     """
-    command = np.asarray(command, dtype=float)
-    if command.ndim == 1:
-        command = command[:, None]
-    N = command.shape[0]
-    r, m = plant.r, plant.m
-    if command.shape != (N, r):
-        raise ValueError(f"command: expected shape (N, {r}), got {command.shape}")
-    if excitation is not None:
-        excitation = np.asarray(excitation, dtype=float).reshape(N, m)
-    own_merit = merit is not None or not hasattr(controller, "merit")
-    if merit is None:  # an adaptive controller keeps its own figures of merit: read them only
-        merit = controller.merit if not own_merit else MeritTracker(1.0, "none")
-    rec = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
-                 y_com=command.copy(), u=np.empty((N, m)), y_model=np.full((N, r), np.nan),
-                 y_lms=np.full((N, r), np.nan),
-                 merit={k: np.empty(N) for k in ("sigma_lms", "sigma_i", "sigma_c")})
-    has_cu = hasattr(controller, "control") and hasattr(controller, "update")
-    every = max(1, N // 100)
-    for k in range(N):
-        t = plant.t
-        yp = plant.output()
-        y = sensor.measure(yp, t) if sensor is not None else yp
-        ycom = command[k]
-        y_model = None
-        if controller is None:
-            u = np.zeros(m) if excitation is None else excitation[k]
-            u_app = plant.saturate(u)
-        else:
-            if hasattr(controller, "y_pred"):
-                y_model = np.asarray(controller.y_pred, dtype=float)
-            if has_cu:
-                u = np.asarray(controller.control(ycom), dtype=float)
-                if excitation is not None:
-                    u = u + excitation[k]
-                u_app = plant.saturate(u)
-                controller.update(y, u_app)
-            else:
-                u = np.asarray(controller.step(y, ycom), dtype=float)
-                if excitation is not None:
-                    u = u + excitation[k]
-                u_app = plant.saturate(u)
-        y_lms = getattr(controller, "last_prediction", None)
-        for i, ident in enumerate(identifiers):
-            pred, _ = ident.update(y, u_app)
-            if i == 0:
-                y_lms = pred
-        if own_merit:
-            merit.update(y, ycom, y_lms, y_model)
-        plant.step(u_app)
-        rec.t[k] = t
-        rec.y[k] = y
-        rec.y_plant[k] = yp
-        rec.u[k] = u_app
-        if y_model is not None:
-            rec.y_model[k] = y_model
-        if y_lms is not None:
-            rec.y_lms[k] = y_lms
-        vals = merit.values()
-        for key in rec.merit:
-            rec.merit[key][k] = vals[key]
-        if progress is not None and (k % every == 0 or k == N - 1):
-            progress(k + 1, N)
-    rec.events = list(plant.events)
-    return rec
+    sim = Simulation(plant, controller, command, sensor=sensor, identifiers=identifiers,
+                     merit=merit, excitation=excitation)
+    return sim.run(progress=progress)
