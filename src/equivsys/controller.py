@@ -132,6 +132,11 @@ class AdaptiveController:
         self._modes_added = 0
         self._skipping = False
         self.last_prediction = None
+        self.stopped = False
+        self._loss_count = 0
+        self._open_loop = False
+        self._last_good = compensator
+        self._last_good_model = model
         self.trace: dict[str, list] = {"t": [], "sigma_c": [], "sigma_i": [], "sigma_lms": [],
                                        "theta": [], "n_alpha": [], "b11": []}
 
@@ -231,6 +236,8 @@ class AdaptiveController:
                 self.events.append({"t": t, "k": self.k, "kind": "skip-sample",
                                     "rule": "non-finite measurement"})
             self._skipping = True
+        if self.cfg.protect:
+            u = self._protect(t, y, u)
         if self.cfg.failure_at_s >= 0 and not self._armed and t >= self.cfg.failure_at_s:
             self._armed = True
             self._t_mod = t
@@ -240,6 +247,49 @@ class AdaptiveController:
         if self.cfg.logic != "none" and self.k % self._every == 0:
             self._decide(t)
         self.k += 1
+        return u
+
+    # -- protective rules (spec 02 section 8.4 items 1-2; opt-in) -----------------------------
+    def _protect(self, t: float, y, u) -> np.ndarray:
+        cfg = self.cfg
+        finite = np.all(np.isfinite(y))
+        ymax = float(np.max(np.abs(y))) if finite else float("inf")
+        self._loss_count = self._loss_count + 1 if finite and ymax >= cfg.loss_limit else 0
+        if self.stopped or self._loss_count >= max(1, round(cfg.loss_duration_s / self.dt)):
+            if not self.stopped:
+                self.events.append({"t": t, "k": self.k, "kind": "loss-of-control",
+                                    "rule": f"|y| = {ymax:.3g} >= loss_limit {cfg.loss_limit}"})
+            self.stopped = True
+            return np.zeros_like(u)
+        if self._open_loop:
+            return np.zeros_like(u)
+        umax = float(np.max(np.abs(u)))
+        if umax < cfg.u_limit and ymax <= cfg.y_limit:
+            return u
+        if not finite:
+            return u
+        rule = (f"control saturation |u| = {umax:.3g}" if umax >= cfg.u_limit
+                else f"output |y| = {ymax:.3g} beyond y_limit")
+        if cfg.protect_action == "open-loop":
+            self._open_loop = True
+            action = "compensator off (open loop)"
+            u = np.zeros_like(u)
+        else:
+            good = self._last_good
+            if good is not None and good is not self.compensator:
+                good.reset(np.zeros(good.n))
+                self.compensator = good
+                self.model = self._last_good_model
+                action = "last known-good compensator"
+            else:
+                action = "no other compensator: keep"
+        self.identifier.load_state_dict(self._ident0)  # restart identification
+        self.merit.reset()
+        self._conv.reset()
+        self._div.reset()
+        self._t_mod = t
+        self.events.append({"t": t, "k": self.k, "kind": "protect", "rule": rule,
+                            "action": action + ", identification restarted"})
         return u
 
     # -- supervisor -------------------------------------------------------------------------
@@ -410,6 +460,8 @@ class AdaptiveController:
     def _install(self, new: Compensator, model: ModalModel | None, action: str,
                  st: SupervisorState) -> None:
         old = self.compensator
+        self._last_good, self._last_good_model = old, self.model
+        self._open_loop = False
         if model is not None:
             if model.n == old.n and action in ("update-model",) and self.update_kind == "gamma":
                 new.reset(old.xh)

@@ -243,7 +243,8 @@ def build_plant_and_sensor(scenario: Scenario, seed: int):
                       process_noise_std=d["plant"].get("process_noise_std", 0.0), rng=plant_rng)
         sen = d.get("sensor", {})
         sensor = Sensor(ss.r, sen.get("bias", 0.0), sen.get("amplitude", 0.0),
-                        sen.get("omega", 0.0), sen.get("noise_std", 0.0), rng=sensor_rng)
+                        sen.get("omega", 0.0), sen.get("noise_std", 0.0), rng=sensor_rng,
+                        faults=d.get("sensor_faults", ()))
     except (ValueError, TypeError) as exc:
         raise ScenarioError(f"{scenario.source}: plant: {exc}") from exc
     return plant, sensor
@@ -316,6 +317,8 @@ def finish_closed_loop(scenario: Scenario, sim: Simulation):
     metrics = score(scenario, rec, comp, continuous_plant(scenario), dt,
                     d.get("command", {}).get("y_amp", 1.0),
                     d.get("merit", {}).get("normalization", "y_amp"))
+    metrics["ended_early_at_s"] = (float(rec.t[-1]) if getattr(sim, "ended_early", False)
+                                   and rec.t.size else None)
     if adaptive:
         metrics["changes"] = ctl.changes
         metrics["skipped_samples"] = ctl.skipped

@@ -211,6 +211,19 @@ SCHEMA: dict[str, Key | Table] = {
         },
         doc="sensor errors (section VI-C)",
     ),
+    "sensor_faults": Key(
+        "table-list",
+        item=Table(
+            {
+                "kind": Key("str", required=True, choices=("dropout", "stuck", "spike", "bias"),
+                            doc="NaN readings, frozen reading, added spike, bias step"),
+                "t0": Key("float", required=True, nonneg=True, doc="start, s"),
+                "t1": Key("float", nonneg=True, doc="end, s (dropout, stuck, spike)"),
+                "value": Key("float", doc="spike height or bias"),
+            }
+        ),
+        doc="sensor faults (issue 9 fault matrix)",
+    ),
     "integration": Table(
         {
             "method": Key("str", choices=("zoh", "rk2"), doc="exact hold or Heun RK2"),
@@ -266,6 +279,13 @@ SCHEMA: dict[str, Key | Table] = {
             "classify_noise": Key("bool", doc="uncontrollable added modes are sensor noise"),
             "failure_at_s": Key("float", doc="time a failure is flagged (negative: none)"),
             "start_s": Key("float", nonneg=True, doc="no decision before this time"),
+            "protect": Key("bool", doc="protective rules of section V-E.3 (opt-in)"),
+            "u_limit": Key("float", positive=True, doc="control magnitude = saturation"),
+            "y_limit": Key("float", positive=True, doc="output magnitude: compensator off"),
+            "loss_limit": Key("float", positive=True, doc="output magnitude: loss of control"),
+            "loss_duration_s": Key("float", positive=True, doc="how long beyond loss_limit"),
+            "protect_action": Key("str", choices=("last-good", "open-loop"),
+                                  doc="what replaces the compensator"),
         },
         doc="supervisor thresholds and timers (spec 02 section 8)",
     ),

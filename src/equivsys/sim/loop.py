@@ -119,6 +119,7 @@ class Simulation:
         self.excitation = excitation
         self.N = N
         self.k = 0
+        self.ended_early = False
         self.record = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
                              y_com=command.copy(), u=np.empty((N, m)),
                              y_model=np.full((N, r), np.nan), y_lms=np.full((N, r), np.nan),
@@ -128,6 +129,14 @@ class Simulation:
     def merit(self) -> MeritTracker:
         """The figures of merit recorded (the controller's own when it keeps them)."""
         return self._merit if self.own_merit else self.controller.merit
+
+    def _truncate(self) -> None:
+        rec, n = self.record, self.k
+        for name in ("t", "y", "y_plant", "y_com", "u", "y_model", "y_lms"):
+            setattr(rec, name, getattr(rec, name)[:n])
+        rec.merit = {key: v[:n] for key, v in rec.merit.items()}
+        self.N = n
+        self.ended_early = True
 
     @property
     def done(self) -> bool:
@@ -206,6 +215,9 @@ class Simulation:
                 progress(k + 1, self.N)
             if checkpoint is not None:
                 checkpoint(self)
+            if getattr(controller, "stopped", False):  # loss of control: end the run cleanly
+                self._truncate()
+                break
         if self.done:
             rec.events = list(plant.events)
         return rec

@@ -27,6 +27,11 @@ class Sensor:
         Standard deviation of white measurement noise.
     rng : numpy.random.Generator, optional
         The sensor's own random stream (required when ``noise_std`` > 0).
+    faults : sequence of mapping, optional
+        Sensor faults, each ``{"kind", "t0", "t1", "value"}``: ``"dropout"`` (NaN readings for
+        ``t0 <= t < t1``), ``"stuck"`` (the reading frozen at its value before ``t0``),
+        ``"spike"`` (``value`` added for ``t0 <= t < t1``), ``"bias"`` (``value`` added from
+        ``t0`` on).
 
     Examples
     --------
@@ -36,7 +41,7 @@ class Sensor:
     """
 
     def __init__(self, r: int, bias=0.0, amplitude=0.0, omega: float = 0.0, noise_std=0.0,
-                 rng: np.random.Generator | None = None):
+                 rng: np.random.Generator | None = None, faults=()):
         self.r = int(r)
         self.bias = np.broadcast_to(np.asarray(bias, float), (self.r,)).copy()
         self.amplitude = np.broadcast_to(np.asarray(amplitude, float), (self.r,)).copy()
@@ -51,6 +56,12 @@ class Sensor:
         if np.any(self.noise_std > 0) and rng is None:
             raise ValueError("rng: a Generator is needed when noise_std > 0")
         self._rng = rng
+        self.faults = [dict(f) for f in faults]
+        for i, f in enumerate(self.faults):
+            if f.get("kind") not in ("dropout", "stuck", "spike", "bias"):
+                raise ValueError(f"faults[{i}].kind: expected dropout, stuck, spike or bias, "
+                                 f"got {f.get('kind')!r}")
+        self._last = np.zeros(self.r)
 
     def error(self, t: float) -> np.ndarray:
         """Deterministic sensor error ``bias + amplitude sin(omega t)`` at time t.
@@ -85,4 +96,18 @@ class Sensor:
         y = np.asarray(y_plant, dtype=float).reshape(self.r) + self.error(t)
         if np.any(self.noise_std > 0):
             y = y + self.noise_std * self._rng.standard_normal(self.r)
+        for f in self.faults:
+            t0, t1 = f.get("t0", 0.0), f.get("t1", float("inf"))
+            if f["kind"] == "bias" and t >= t0:
+                y = y + f.get("value", 0.0)
+            elif t0 <= t < t1:
+                if f["kind"] == "dropout":
+                    y = np.full(self.r, np.nan)
+                elif f["kind"] == "stuck":
+                    y = self._last.copy()
+                elif f["kind"] == "spike":
+                    y = y + f.get("value", 0.0)
+        if not any(f["kind"] == "stuck" and f.get("t0", 0.0) <= t < f.get("t1", float("inf"))
+                   for f in self.faults):
+            self._last = y.copy()
         return y

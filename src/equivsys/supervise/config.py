@@ -92,6 +92,20 @@ class SupervisorConfig:
     start_s : float
         No decision before this time (the first ``T_wait`` runs from here when no failure is
         flagged).
+    protect : bool
+        Switch on the protective rules of section V-E.3 (spec 02 section 8.4 items 1-2; off in
+        the thesis reproductions).
+    u_limit : float
+        Control magnitude that counts as saturation (protective rule 1).
+    y_limit : float
+        Output magnitude beyond which the compensator is switched off (rule 1).
+    loss_limit : float
+        Output magnitude at which control is lost: the run is ended cleanly with an event.
+    loss_duration_s : float
+        How long the output must stay beyond ``loss_limit`` (a single outlier is not a loss).
+    protect_action : {"last-good", "open-loop"}
+        What replaces the compensator: the last known-good one (the only choice for an
+        open-loop unstable plant) or no control at all.
     """
 
     logic: str = "none"
@@ -117,6 +131,12 @@ class SupervisorConfig:
     classify_noise: bool = False
     failure_at_s: float = -1.0
     start_s: float = 0.0
+    protect: bool = False
+    u_limit: float = float("inf")
+    y_limit: float = float("inf")
+    loss_limit: float = float("inf")
+    loss_duration_s: float = 1.0
+    protect_action: str = "last-good"
 
     @classmethod
     def from_dict(cls, d: dict) -> SupervisorConfig:
@@ -140,6 +160,9 @@ class SupervisorConfig:
         if cfg.logic not in ("restructure", "model-building", "none"):
             raise ValueError(f"supervisor.logic: expected restructure, model-building or none, "
                              f"got {cfg.logic!r}")
+        if cfg.protect_action not in ("last-good", "open-loop"):
+            raise ValueError(f"supervisor.protect_action: expected last-good or open-loop, "
+                             f"got {cfg.protect_action!r}")
         if cfg.pole_zero not in ("reject", "record", "off"):
             raise ValueError(f"supervisor.pole_zero: expected reject, record or off, "
                              f"got {cfg.pole_zero!r}")
