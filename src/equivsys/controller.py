@@ -24,6 +24,8 @@ Model updates (``[adaptive] update``):
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from equivsys.design import Compensator, design_compensator
@@ -137,8 +139,10 @@ class AdaptiveController:
         self._open_loop = False
         self._last_good = compensator
         self._last_good_model = model
-        self.trace: dict[str, list] = {"t": [], "sigma_c": [], "sigma_i": [], "sigma_lms": [],
-                                       "theta": [], "n_alpha": [], "b11": []}
+        # decision-tick history, bounded so that long runs keep flat memory
+        self.trace: dict[str, deque] = {
+            key: deque(maxlen=self.cfg.trace_limit)
+            for key in ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")}
 
     # -- construction from a scenario -------------------------------------------------------
     @classmethod

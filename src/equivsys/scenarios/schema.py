@@ -284,6 +284,7 @@ SCHEMA: dict[str, Key | Table] = {
             "y_limit": Key("float", positive=True, doc="output magnitude: compensator off"),
             "loss_limit": Key("float", positive=True, doc="output magnitude: loss of control"),
             "loss_duration_s": Key("float", positive=True, doc="how long beyond loss_limit"),
+            "trace_limit": Key("int", positive=True, doc="decision ticks kept in the trace"),
             "protect_action": Key("str", choices=("last-good", "open-loop"),
                                   doc="what replaces the compensator"),
         },

@@ -103,6 +103,8 @@ class SupervisorConfig:
         Output magnitude at which control is lost: the run is ended cleanly with an event.
     loss_duration_s : float
         How long the output must stay beyond ``loss_limit`` (a single outlier is not a loss).
+    trace_limit : int
+        Decision ticks kept in the controller's trace (older ones are dropped).
     protect_action : {"last-good", "open-loop"}
         What replaces the compensator: the last known-good one (the only choice for an
         open-loop unstable plant) or no control at all.
@@ -137,6 +139,7 @@ class SupervisorConfig:
     loss_limit: float = float("inf")
     loss_duration_s: float = 1.0
     protect_action: str = "last-good"
+    trace_limit: int = 100_000
 
     @classmethod
     def from_dict(cls, d: dict) -> SupervisorConfig:
