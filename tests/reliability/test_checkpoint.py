@@ -77,17 +77,32 @@ def test_state_file_cannot_name_arbitrary_classes(tmp_path):
         AdaptiveController.load_state(tmp_path / "c")
 
 
-@pytest.mark.parametrize("name", ["spacecraft-model-building", "helicopter-failure",
-                                  "dutch-roll-bias"])
+RESUME_SCENARIOS = ["spacecraft-model-building", "helicopter-failure",
+                    "helicopter-failure-batch-ls", "dutch-roll-oscillation-classified",
+                    "dutch-roll-bias", "spacecraft-exact-2"]
+
+
+@pytest.mark.parametrize("name", RESUME_SCENARIOS)
 def test_run_checkpoint_resume_bit_identical(tmp_path, name):
-    """A run stopped at random samples and resumed gives the uninterrupted record exactly (the
-    checkpoint holds plant, sensor, generators, controller and the partial record)."""
+    """Issue 9: a run stopped at 20 random samples and resumed gives the uninterrupted record
+    exactly (the checkpoint holds plant, sensor, generators, controller and the partial
+    record). Short horizons (60 s) that still include a supervisor change where the scenario
+    makes one by then."""
     from equivsys.scenarios import RunInterrupted, resume_run, run_scenario
 
-    sc = load_scenario(name)
+    d = load_scenario(name).data
+    d = {**d, "sampling": {**d["sampling"], "duration_s": 60.0}}
+    d["merit"] = {k: v for k, v in d.get("merit", {}).items() if k != "windows"}
+    if "supervisor" in d:
+        d["supervisor"] = {**d["supervisor"], "wait_s": min(d["supervisor"].get("wait_s", 50),
+                                                              30.0),
+                           "failure_at_s": min(d["supervisor"].get("failure_at_s", -1), 10.0)}
+    from equivsys.scenarios import validate
+
+    sc = validate(d, name)
     ref = run_scenario(sc)
     rng = np.random.default_rng(11)
-    for stop in rng.integers(1, ref.t.size, size=3):
+    for stop in rng.choice(np.arange(1, ref.t.size), size=20, replace=False):
         folder = tmp_path / f"{name}-{stop}"
         with pytest.raises(RunInterrupted):
             run_scenario(sc, checkpoint_dir=folder, stop_at=int(stop))
@@ -96,6 +111,7 @@ def test_run_checkpoint_resume_bit_identical(tmp_path, name):
             assert np.array_equal(getattr(res.record, field), getattr(ref.record, field),
                                   equal_nan=True), (stop, field)
         assert res.metrics == ref.metrics
+        assert [e["kind"] for e in res.events] == [e["kind"] for e in ref.events]
 
 
 def test_cli_resume(tmp_path, capsys):
