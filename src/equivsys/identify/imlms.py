@@ -94,18 +94,6 @@ class IMLMS(_LmsCore):
         return self._p
 
     @property
-    def alpha(self) -> np.ndarray:
-        """Current incremental coefficients alpha_f, shape (p,) (a copy)."""
-        return self._ai * self._alpha_ratio()
-
-    @alpha.setter
-    def alpha(self, value) -> None:
-        a = as_real_array(value, "alpha")
-        if a.shape != (self._p,):
-            raise ValueError(f"alpha: expected shape ({self._p},), got {a.shape}")
-        self._ai[:] = a / self._alpha_ratio()
-
-    @property
     def combined_alpha(self) -> np.ndarray:
         """Combined denominator of eq 2.65/2.68, shape (n + p,)."""
         return combine_denominators(self._af, self.alpha)

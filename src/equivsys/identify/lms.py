@@ -156,6 +156,18 @@ class _LmsCore(RecursiveFilter):
 
     # -- estimates ----------------------------------------------------------------------------
     @property
+    def alpha(self) -> np.ndarray:
+        """Adapted denominator coefficients (LMS: all n; IMLMS: the incremental p), a copy."""
+        return self._ai * self._alpha_ratio()
+
+    @alpha.setter
+    def alpha(self, value) -> None:
+        a = as_real_array(value, "alpha")
+        if a.shape != (self._p,):
+            raise ValueError(f"alpha: expected shape ({self._p},), got {a.shape}")
+        self._ai[:] = a / self._alpha_ratio()
+
+    @property
     def beta(self) -> np.ndarray:
         """Current numerator estimate, shape (n_beta, r, m), physical units (a copy)."""
         return self._beta_to_phys(self._beta)
@@ -270,18 +282,6 @@ class LMS(_LmsCore):
     def n(self) -> int:
         """Denominator order."""
         return self._n
-
-    @property
-    def alpha(self) -> np.ndarray:
-        """Current denominator estimate, shape (n,) (a copy)."""
-        return self._ai * self._alpha_ratio()
-
-    @alpha.setter
-    def alpha(self, value) -> None:
-        a = as_real_array(value, "alpha")
-        if a.shape != (self._n,):
-            raise ValueError(f"alpha: expected shape ({self._n},), got {a.shape}")
-        self._ai[:] = a / self._alpha_ratio()
 
     @property
     def model(self) -> ArmaModel:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-__all__ = ["SupervisorConfig", "SupervisorState", "ACTIONS"]
+__all__ = ["SupervisorConfig", "SupervisorState", "ACTIONS", "common_gates"]
 
 ACTIONS = ("none", "wait", "reinit-identifier", "redesign-regulator", "update-model",
            "add-mode", "remove-mode")
@@ -215,3 +215,40 @@ class SupervisorState:
     armed: bool
 
 
+
+
+def common_gates(s: SupervisorState, c: SupervisorConfig, idle: str) -> tuple[str, str] | None:
+    """The checks figures V-3 and V-4 share, in their order; None when none applies.
+
+    Parameters
+    ----------
+    s : SupervisorState
+        Current snapshot.
+    c : SupervisorConfig
+        Thresholds.
+    idle : str
+        Rule text when adaptation is not armed.
+
+    Returns
+    -------
+    tuple of str or None
+        ``(action, rule)`` of the first gate that fires.
+
+    Examples
+    --------
+    >>> st = SupervisorState(10, 0, .3, .5, 1e9, .01, True, False, 0, 0, True)
+    >>> common_gates(st, SupervisorConfig(), "idle")
+    ('wait', 'time since last modification too short')
+    """
+    if not s.armed:
+        return "none", idle
+    if s.diverging:
+        return "reinit-identifier", "identifier diverging"
+    wait = c.wait_s if (s.changes == 0 or c.rewait_s < 0) else c.rewait_s
+    if s.t - s.t_mod < wait:
+        return "wait", "time since last modification too short"
+    if s.sigma_c <= c.sigma_c_goal:
+        return "none", "sigma_c goal met"
+    if s.changes >= c.max_changes:
+        return "none", "maximum number of changes reached"
+    return None

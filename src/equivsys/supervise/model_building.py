@@ -7,7 +7,7 @@ the last change, redesign only the regulator when sigma_c is large and sigma_I s
 
 from __future__ import annotations
 
-from equivsys.supervise.config import SupervisorConfig, SupervisorState
+from equivsys.supervise.config import SupervisorConfig, SupervisorState, common_gates
 
 __all__ = ["model_building_decision"]
 
@@ -33,17 +33,9 @@ def model_building_decision(s: SupervisorState, c: SupervisorConfig) -> tuple[st
     >>> model_building_decision(st, SupervisorConfig(logic="model-building"))
     ('add-mode', 'sigma_I large, IMLMS converged')
     """
-    if not s.armed:
-        return "none", "not started"
-    if s.diverging:
-        return "reinit-identifier", "identifier diverging"
-    wait = c.wait_s if (s.changes == 0 or c.rewait_s < 0) else c.rewait_s
-    if s.t - s.t_mod < wait:
-        return "wait", "time since last modification too short"
-    if s.sigma_c <= c.sigma_c_goal:
-        return "none", "sigma_c goal met"
-    if s.changes >= c.max_changes:
-        return "none", "maximum number of changes reached"
+    gate = common_gates(s, c, "not started")
+    if gate is not None:
+        return gate
     if s.modes_added > 0 and s.sigma_i > c.g_i * s.sigma_i_prev:
         return "remove-mode", "sigma_I grew since the last mode was added"
     if s.sigma_i <= c.sigma_i_max:

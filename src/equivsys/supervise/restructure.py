@@ -7,7 +7,7 @@ goal is met.
 
 from __future__ import annotations
 
-from equivsys.supervise.config import SupervisorConfig, SupervisorState
+from equivsys.supervise.config import SupervisorConfig, SupervisorState, common_gates
 
 __all__ = ["restructure_decision"]
 
@@ -33,17 +33,9 @@ def restructure_decision(s: SupervisorState, c: SupervisorConfig) -> tuple[str, 
     >>> restructure_decision(st, SupervisorConfig(logic="restructure"))
     ('update-model', 'sigma_c above goal, model poor, identifier converged')
     """
-    if not s.armed:
-        return "none", "no failure flagged"
-    if s.diverging:
-        return "reinit-identifier", "identifier diverging"
-    wait = c.wait_s if (s.changes == 0 or c.rewait_s < 0) else c.rewait_s
-    if s.t - s.t_mod < wait:
-        return "wait", "time since last modification too short"
-    if s.sigma_c <= c.sigma_c_goal:
-        return "none", "sigma_c goal met"
-    if s.changes >= c.max_changes:
-        return "none", "maximum number of changes reached"
+    gate = common_gates(s, c, "no failure flagged")
+    if gate is not None:
+        return gate
     if s.sigma_i <= c.sigma_i_max:
         return "redesign-regulator", "sigma_c above goal, sigma_I small"
     if s.sigma_lms > c.sigma_lms_conv or (c.use_convergence and not s.converged):
