@@ -7,6 +7,7 @@ diverging or the model fails the pole/zero checks (section 8.4 item 4).
 import copy
 
 import numpy as np
+import pytest
 
 from equivsys import AdaptiveController
 from equivsys.identify import LMS
@@ -72,3 +73,36 @@ def test_negative_real_pole_model_is_rejected():
         ctl.step([0.1], [1.0])
     assert any(e["kind"] == "rejected" and "negative-real" in e["rule"] for e in ctl.events)
     assert ctl.compensator is comp
+
+
+def test_renormalize_on_parameter_blow_up():
+    """Protective rule 2 (spec 02 section 8.4): blown-up parameters rescale and restart the
+    identifier with the largest |y|, |u| seen; the physical estimates start over finite."""
+    ctl = heli(failure_at_s=0.0, wait_s=1.0, protect=True, renormalize=True)
+    for k in range(50):
+        if k == 30:
+            ctl.identifier.beta = np.full(ctl.identifier.beta.shape, 1e9)
+        ctl.step([0.02 * np.sin(0.3 * k)], [0.25])
+    ev = [e for e in ctl.events if e["kind"] == "renormalize"]
+    assert ev and "y_scale" in ev[0]["rule"]
+    f = ctl.identifier
+    assert np.all(np.isfinite(f.beta)) and np.max(np.abs(f.beta)) < 1.0
+    k_ev = ev[0]["k"]  # the decision sample; its measurement is counted
+    expected = max(abs(0.02 * np.sin(0.3 * k)) for k in range(k_ev + 1))
+    assert f._ysr[0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_rescale_keeps_physical_estimates():
+    from equivsys.identify import LMS
+
+    rng = np.random.default_rng(0)
+    f, g = LMS(2, mu=0.01, alpha0=[0.5, 0.1], beta0=[0.2, 0.1]), LMS(2, mu=0.01)
+    Y, U = rng.standard_normal((100, 1)), rng.standard_normal((100, 1))
+    f.run(Y, U)
+    a, b = f.alpha, f.beta
+    f.rescale(3.0, 0.5)
+    np.testing.assert_allclose(f.alpha, a, rtol=1e-12)
+    np.testing.assert_allclose(f.beta, b, rtol=1e-12)
+    f.reset()
+    np.testing.assert_allclose(f.alpha, [0.5, 0.1], rtol=1e-12)
+    assert g.alpha.shape == (2,)

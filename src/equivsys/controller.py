@@ -135,6 +135,8 @@ class AdaptiveController:
         self._skipping = False
         self.last_prediction = None
         self.stopped = False
+        self._ymax = 0.0
+        self._umax = 0.0
         self._loss_count = 0
         self._open_loop = False
         self._last_good = compensator
@@ -226,6 +228,8 @@ class AdaptiveController:
         y_model = comp.y_pred
         u = comp.control(y_com)
         if np.all(np.isfinite(y)):
+            self._ymax = max(self._ymax, float(np.max(np.abs(y))))
+            self._umax = max(self._umax, float(np.max(np.abs(u))))
             comp.update(y, u)
             pred, _ = self.identifier.update(y, u)
             self.last_prediction = pred
@@ -330,6 +334,16 @@ class AdaptiveController:
         ev = {"t": t, "k": self.k, "kind": action, "rule": rule, "sigma_c": vals["sigma_c"],
               "sigma_i": vals["sigma_i"], "sigma_lms": vals["sigma_lms"] / ys}
         if action == "reinit-identifier":
+            f = self.identifier
+            blown = not np.all(np.isfinite(theta)) or np.max(np.abs(theta)) > self._div.theta_max
+            if self.cfg.protect and self.cfg.renormalize and blown and hasattr(f, "rescale"):
+                ys = max(self._ymax, 1e-12)
+                us = max(self._umax, 1e-12)
+                f.reset()
+                f.rescale(ys, us)
+                self._ident0 = f.state_dict()
+                ev.update(kind="renormalize", rule=f"parameters blew up: y_scale = {ys:.3g}, "
+                                                   f"u_scale = {us:.3g}, identifier restarted")
             self.identifier.load_state_dict(self._ident0)
             self.merit.sigma_lms.reset()  # judge the restarted filter on its own errors
             self._conv.reset()

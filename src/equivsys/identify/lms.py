@@ -145,6 +145,40 @@ class _LmsCore(RecursiveFilter):
         beta = self._beta_to_phys(H_beta) if self._phys_beta else H_beta
         return History(alpha=alpha, beta=beta, y_pred=H_yp, error=H_err, updates=int(ups))
 
+    def rescale(self, y_scale, u_scale) -> None:
+        """Change YNORM and UNORM in place, keeping the physical estimates (spec 01 section
+        4.3; the on-line renormalization of section V-E.3). The initial estimates and the
+        stored regressors are converted too.
+
+        Parameters
+        ----------
+        y_scale : float or array_like of shape (r,)
+            New output scale (one value for ``normalization="listing"``).
+        u_scale : float or array_like of shape (m,)
+            New input scale.
+        """
+        from equivsys.identify.regressor import scale_vector
+
+        ys = scale_vector(y_scale, self._r, "y_scale")
+        us = scale_vector(u_scale, self._m, "u_scale")
+        if self.normalization == "listing" and np.ptp(ys) != 0.0:
+            raise ValueError("y_scale: normalization='listing' uses one YNORM for all outputs")
+        alpha, beta = self.alpha, self.beta
+        ratio0 = self._alpha_ratio()
+        init_alpha, init_beta = self._init[0] * ratio0, self._beta_to_phys(self._init[1])
+        self._XS *= self._ysr / ys
+        self._US *= self._us / us
+        self._ysr[:] = ys
+        if self.normalization != "listing":
+            self._yst[:] = ys
+        self._us[:] = us
+        ratio = self._alpha_ratio()
+        self._ai[:] = alpha / ratio
+        self._beta[:] = self._beta_to_int(beta)
+        self._init = (init_alpha / ratio, self._beta_to_int(init_beta))
+        self._phys_alpha = ratio != 1.0
+        self._phys_beta = bool(np.any(self._yst[:, None] / self._us[None, :] != 1.0))
+
     def reset(self) -> None:
         """Restore the initial coefficients and empty the stores."""
         self._ai[:] = self._init[0]

@@ -285,6 +285,7 @@ SCHEMA: dict[str, Key | Table] = {
             "loss_limit": Key("float", positive=True, doc="output magnitude: loss of control"),
             "loss_duration_s": Key("float", positive=True, doc="how long beyond loss_limit"),
             "trace_limit": Key("int", positive=True, doc="decision ticks kept in the trace"),
+            "renormalize": Key("bool", doc="rescale and restart the identifier on blow-up"),
             "protect_action": Key("str", choices=("last-good", "open-loop"),
                                   doc="what replaces the compensator"),
         },

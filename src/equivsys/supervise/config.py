@@ -103,6 +103,9 @@ class SupervisorConfig:
         Output magnitude at which control is lost: the run is ended cleanly with an event.
     loss_duration_s : float
         How long the output must stay beyond ``loss_limit`` (a single outlier is not a loss).
+    renormalize : bool
+        With ``protect``: when the identifier's parameters blow up, set its scales to the
+        largest |y| and |u| seen since its last restart, then restart it (section V-E.3).
     trace_limit : int
         Decision ticks kept in the controller's trace (older ones are dropped).
     protect_action : {"last-good", "open-loop"}
@@ -140,6 +143,7 @@ class SupervisorConfig:
     loss_duration_s: float = 1.0
     protect_action: str = "last-good"
     trace_limit: int = 100_000
+    renormalize: bool = False
 
     @classmethod
     def from_dict(cls, d: dict) -> SupervisorConfig:
