@@ -3,7 +3,8 @@ protective rules on, over a short horizon. `FAULTS` is the table docs/faults.md 
 from (`python -m tests.faults.matrix > docs/faults.md`)."""
 
 SCENARIOS = ["helicopter-failure", "helicopter-failure-batch-ls", "spacecraft-model-building",
-             "spacecraft-mimo", "dutch-roll-oscillation-added", "dutch-roll-oscillation-classified"]
+             "spacecraft-mimo", "spacecraft-lms-2", "spacecraft-lms-3",
+             "dutch-roll-oscillation-added", "dutch-roll-oscillation-classified"]
 
 HORIZON_S = 100.0  # 2,000 samples at 20 Hz; faults act from 40 s
 T0, T1 = 40.0, 45.0
@@ -94,6 +95,22 @@ OUTCOMES = {
     ('spacecraft-mimo', 'actuator sign flip'): 'loss of control',
     ('spacecraft-mimo', 'plant parameter jump'): 'finished',
     ('spacecraft-mimo', 'scaling off by 1e3'): 'loss of control',
+    ('spacecraft-lms-2', 'sensor dropout'): 'loss of control',
+    ('spacecraft-lms-2', 'stuck sensor'): 'loss of control',
+    ('spacecraft-lms-2', 'spike 1e6'): 'finished',
+    ('spacecraft-lms-2', 'sensor bias step'): 'loss of control',
+    ('spacecraft-lms-2', 'actuator saturation'): 'finished',
+    ('spacecraft-lms-2', 'actuator sign flip'): 'loss of control',
+    ('spacecraft-lms-2', 'plant parameter jump'): 'loss of control',
+    ('spacecraft-lms-2', 'scaling off by 1e3'): 'loss of control',
+    ('spacecraft-lms-3', 'sensor dropout'): 'loss of control',
+    ('spacecraft-lms-3', 'stuck sensor'): 'loss of control',
+    ('spacecraft-lms-3', 'spike 1e6'): 'finished',
+    ('spacecraft-lms-3', 'sensor bias step'): 'loss of control',
+    ('spacecraft-lms-3', 'actuator saturation'): 'finished',
+    ('spacecraft-lms-3', 'actuator sign flip'): 'loss of control',
+    ('spacecraft-lms-3', 'plant parameter jump'): 'loss of control',
+    ('spacecraft-lms-3', 'scaling off by 1e3'): 'loss of control',
     ('dutch-roll-oscillation-added', 'sensor dropout'): 'finished',
     ('dutch-roll-oscillation-added', 'stuck sensor'): 'finished',
     ('dutch-roll-oscillation-added', 'spike 1e6'): 'finished',
