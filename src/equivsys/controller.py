@@ -232,6 +232,15 @@ class AdaptiveController:
             self._umax = max(self._umax, float(np.max(np.abs(u))))
             comp.update(y, u)
             pred, _ = self.identifier.update(y, u)
+            f = self.identifier
+            if not (np.isfinite(f.alpha).all() and np.isfinite(f.beta).all()):
+                # never keep a non-finite parameter: restart the filter at once (the
+                # divergence monitor would otherwise only see it at the next decision)
+                f.load_state_dict(self._ident0)
+                self.merit.sigma_lms.reset()
+                self.events.append({"t": t, "k": self.k, "kind": "reinit-identifier",
+                                    "rule": "non-finite identifier parameters"})
+                pred = None
             self.last_prediction = pred
             if self._window is not None:
                 self._window.append(y, u)

@@ -77,25 +77,26 @@ def test_state_file_cannot_name_arbitrary_classes(tmp_path):
         AdaptiveController.load_state(tmp_path / "c")
 
 
-RESUME_SCENARIOS = ["spacecraft-model-building", "helicopter-failure",
-                    "helicopter-failure-batch-ls", "dutch-roll-oscillation-classified",
-                    "dutch-roll-bias", "spacecraft-exact-2"]
+RESUME_SCENARIOS = [n for n in __import__("equivsys.scenarios", fromlist=["x"]).builtin_scenarios()
+                    if load_scenario(n).data["kind"] == "closed-loop"]
 
 
 @pytest.mark.parametrize("name", RESUME_SCENARIOS)
 def test_run_checkpoint_resume_bit_identical(tmp_path, name):
     """Issue 9: a run stopped at 20 random samples and resumed gives the uninterrupted record
     exactly (the checkpoint holds plant, sensor, generators, controller and the partial
-    record). Short horizons (60 s) that still include a supervisor change where the scenario
-    makes one by then."""
+    record), for every closed-loop built-in scenario. Short horizons (40 s); the supervisors'
+    waits are shortened so that a change happens within them."""
     from equivsys.scenarios import RunInterrupted, resume_run, run_scenario
 
     d = load_scenario(name).data
-    d = {**d, "sampling": {**d["sampling"], "duration_s": 60.0}}
+    d = {**d, "sampling": {**d["sampling"], "duration_s": 40.0}}
+    faults = [f for f in d.get("faults", []) if f["t"] < 40.0]
+    d = {k: v for k, v in d.items() if k != "faults"} | ({"faults": faults} if faults else {})
     d["merit"] = {k: v for k, v in d.get("merit", {}).items() if k != "windows"}
     if "supervisor" in d:
         d["supervisor"] = {**d["supervisor"], "wait_s": min(d["supervisor"].get("wait_s", 50),
-                                                              30.0),
+                                                              20.0),
                            "failure_at_s": min(d["supervisor"].get("failure_at_s", -1), 10.0)}
     from equivsys.scenarios import validate
 

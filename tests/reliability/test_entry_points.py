@@ -98,3 +98,58 @@ def test_discretize_and_error(data, n):
         parameter_error(make_array(data.draw, (3,)), [1.0, 2.0, 3.0])
     except (ValueError, TypeError):
         pass
+
+
+@settings(max_examples=30, deadline=None)
+@given(data=st.data(), n=st.integers(1, 3), m=st.integers(1, 2), r=st.integers(1, 2))
+def test_realize_and_design(data, n, m, r):
+    """realize() and design_compensator() on generated arrays: a result or a documented error;
+    inputs untouched."""
+    from equivsys.design import design_compensator
+    from equivsys.realize import realize
+
+    alpha = make_array(data.draw, (n,))
+    beta = make_array(data.draw, (n, r, m))
+    a0, b0 = snapshot(alpha), snapshot(beta)
+    try:
+        res = realize(ArmaModel(alpha, beta))
+    except (ValueError, TypeError, ArithmeticError):
+        res = None
+    assert np.array_equal(np.asarray(alpha), np.asarray(a0))
+    assert np.array_equal(np.asarray(beta), np.asarray(b0))
+    Phi = make_array(data.draw, (n, n))
+    Gam = make_array(data.draw, (n, m))
+    P0 = snapshot(Phi)
+    try:
+        comp = design_compensator(Phi, Gam, np.ones((r, n)), 10.0, 10.0)
+    except (ValueError, TypeError, np.linalg.LinAlgError):
+        comp = None
+    else:
+        u = comp.step(np.zeros(r), np.ones(r))
+        assert u.shape == (m,) and np.all(np.isfinite(u))
+    assert np.array_equal(np.asarray(Phi), np.asarray(P0))
+    if res is not None:
+        assert res.A.shape == (n, n)
+
+
+@settings(max_examples=25, deadline=None)
+@given(data=st.data())
+def test_adaptive_controller_step(data):
+    """AdaptiveController.step with generated measurements: finite control or a clear error;
+    non-finite samples are skipped; the caller's arrays are untouched."""
+    from equivsys import AdaptiveController
+    from equivsys.scenarios import load_scenario
+
+    ctl = AdaptiveController.from_config(load_scenario("dutch-roll-oscillation-classified"))
+    for _ in range(5):
+        y = make_array(data.draw, (1,))
+        y0 = snapshot(y)
+        try:
+            u = ctl.step(y, [0.25])
+        except (ValueError, TypeError):
+            continue
+        assert np.all(np.isfinite(u)) or not np.all(np.isfinite(np.asarray(y, float)))
+        assert np.array_equal(np.asarray(y), np.asarray(y0))
+        f = ctl.identifier
+        assert np.all(np.isfinite(f.alpha)) and np.all(np.isfinite(ctl.compensator.xh)) or \
+            np.max(np.abs(np.asarray(y, float))) > 1e100
