@@ -106,3 +106,32 @@ def test_rescale_keeps_physical_estimates():
     f.reset()
     np.testing.assert_allclose(f.alpha, [0.5, 0.1], rtol=1e-12)
     assert g.alpha.shape == (2,)
+
+
+def test_whole_model_update_of_order_six_designs_in_modal_coordinates():
+    """A realized 6th-order model is too ill-conditioned in observer canonical form for the
+    Riccati solvers; the update designs in real modal coordinates and installs."""
+    from equivsys import StateSpace, discretize, theoretical_arma
+    from equivsys.design import design_compensator
+
+    rng = np.random.default_rng(0)
+    n = 6
+    A = np.diag(-np.arange(1, n + 1) * 0.5) + 0.1 * rng.standard_normal((n, n))
+    d = discretize(StateSpace(A, rng.standard_normal((n, 1)), rng.standard_normal((1, n))), 0.1)
+    truth = theoretical_arma(d)
+    comp = design_compensator(d.A, d.B, d.H, 1e3, 10.0)
+    model = ModalModel([Block(np.array(d.A), np.array(d.B), np.array(d.H), "known",
+                              known=True)], 0.1)
+    ident = LMS(n, mu=0.0, alpha0=truth.alpha, beta0=truth.beta)
+    cfg = SupervisorConfig(logic="restructure", wait_s=0.0, sigma_c_goal=0.0, use_convergence=False,
+                           sigma_lms_conv=1e9, decision_interval_s=0.1, max_changes=1,
+                           sigma_i_max=-1.0)
+    ctl = AdaptiveController(model, comp, ident, cfg, {"rho_filter": 1e3, "rho_regulator": 10.0},
+                             0.1, update="realize")
+    for _ in range(3):
+        ctl.step([0.0], [1.0])
+    assert [e["kind"] for e in ctl.events] == ["update-model"]
+    w = np.logspace(-2, 1, 7)
+    np.testing.assert_allclose(StateSpace(ctl.compensator.Phi, ctl.compensator.Gamma,
+                                          ctl.compensator.H, dt=0.1).frequency_response(w),
+                               d.frequency_response(w), rtol=1e-6)

@@ -36,6 +36,7 @@ from equivsys.supervise.assembly import (
     ModalModel,
     gamma_from_numerator,
     known_numerator,
+    modal_coordinates,
     prior_numerator,
     realize_block,
     split_with_known,
@@ -424,9 +425,12 @@ class AdaptiveController:
             mdl = ArmaModel(f.alpha, self._beta(f.alpha, f.n_beta), dt=self.dt)
             self._check_issues(pole_zero_issues(mdl, zero_max=self.cfg.zero_max))
             res = realize(mdl)
-            model = ModalModel([Block(res.A, res.B, res.H, "LMS whole model")], self.dt)
+            # design in real modal coordinates: the canonical form is too ill-conditioned for
+            # the Riccati solvers beyond order ~4 (same transfer function)
+            A_m, B_m, H_m, _ = modal_coordinates(res.A, res.B, res.H)
+            model = ModalModel([Block(A_m, B_m, H_m, "LMS whole model")], self.dt)
             self._last_info = {"identified_poles": _poles_json(mdl.poles())}
-            return self._design(res.A, res.B, res.H), model
+            return self._design(A_m, B_m, H_m), model
         if action == "add-mode":
             f = self.identifier
             a_known, a_inc = f.known_alpha, f.alpha
