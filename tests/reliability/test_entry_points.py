@@ -153,3 +153,28 @@ def test_adaptive_controller_step(data):
         f = ctl.identifier
         assert np.all(np.isfinite(f.alpha)) and np.all(np.isfinite(ctl.compensator.xh)) or \
             np.max(np.abs(np.asarray(y, float))) > 1e100
+
+
+@settings(max_examples=30, deadline=None)
+@given(data=st.data(), B=st.integers(0, 3), N=st.integers(0, 20), n=st.integers(1, 2))
+def test_run_batch_and_estimate_increment(data, B, N, n):
+    """The batch engine and the batch IMLMS increment on generated records."""
+    from equivsys.identify import estimate_increment, run_batch
+
+    Y = make_array(data.draw, (max(B, 1), max(N, 1)))[:B, :N]
+    U = make_array(data.draw, (max(B, 1), max(N, 1)))[:B, :N]
+    Y0, U0 = snapshot(Y), snapshot(U)
+    try:
+        run_batch(Y, U, n, mu=1e-3)
+    except (ValueError, TypeError):
+        pass
+    assert np.array_equal(np.asarray(Y), np.asarray(Y0))
+    assert np.array_equal(np.asarray(U), np.asarray(U0))
+    y = make_array(data.draw, (60,))
+    u = make_array(data.draw, (60,))
+    try:
+        a, b = estimate_increment(y, u, [0.5], 2)
+    except (ValueError, TypeError):
+        pass
+    else:
+        assert a.shape == (2,) and b.shape == (3, 1, 1)
