@@ -57,6 +57,20 @@ def _openblas_setters() -> list:
     return found
 
 
+_CONTROLLER: list = []
+
+
+def _threadpool_controller():
+    if not _CONTROLLER:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:
+            _CONTROLLER.append(None)
+        else:
+            _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0]
+
+
 @contextlib.contextmanager
 def single_thread_blas():
     """Context manager limiting the BLAS to one thread (restored on exit).
@@ -73,12 +87,10 @@ def single_thread_blas():
     >>> x.tolist()
     [1.0, 1.0, 1.0]
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
-    if threadpool_limits is not None:
-        with threadpool_limits(1, user_api="blas"):
+    controller = _threadpool_controller()
+    if controller is not None:
+        # the controller (the scan of the loaded BLAS libraries) is made once, not per call
+        with controller.limit(limits=1, user_api="blas"):
             yield
         return
     with _LOCK:
