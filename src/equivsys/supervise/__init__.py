@@ -1,1 +1,2 @@
-"""Supervision: figures of merit (and, with the supervisor issue, the decision logic)."""
+"""Supervision (spec 02 section 8): figures of merit, checks, model assembly and the decision
+logic of figures V-3 (:mod:`restructure`) and V-4 (:mod:`model_building`)."""
