@@ -75,10 +75,27 @@ def kernel_ns(n, m, r, N=N_REC) -> tuple[float, float]:
     return t_k, t_run
 
 
-def numpy_ns(n, m, r, N=3000) -> float:
-    sys.path.insert(0, str(HERE))
-    from bench_identify import numpy_lms_loop
+def numpy_lms_loop(Y, U, n, mu):
+    """Straightforward numpy per-step MIMO LMS (eqs 2.38/2.40): the pure-Python baseline."""
+    N, r = Y.shape
+    m = U.shape[1]
+    alpha = np.zeros(n)
+    beta = np.zeros((n, r, m))
+    XS = np.zeros((n, r))
+    US = np.zeros((n, m))
+    for k in range(N):
+        yp = alpha @ XS + np.einsum("ilj,ij->l", beta, US)
+        e = Y[k] - yp
+        alpha += 2 * mu * XS @ e
+        beta += 2 * mu * e[None, :, None] * US[:, None, :]
+        XS = np.roll(XS, 1, axis=0)
+        XS[0] = Y[k]
+        US = np.roll(US, 1, axis=0)
+        US[0] = U[k]
+    return alpha, beta
 
+
+def numpy_ns(n, m, r, N=3000) -> float:
     rng = np.random.default_rng(0)
     Y, U = rng.standard_normal((N, r)), rng.standard_normal((N, m))
     return _best(lambda: numpy_lms_loop(Y, U, n, 1e-4), 3) / N * 1e9
