@@ -183,7 +183,9 @@ def redesign_ms(reps=200) -> dict:
 
         res = {}
         for name, fn in (("single_thread", lambda mdl=mdl: redesign(mdl, 1e3, 10.0)),
-                         ("default_threads", plain)):
+                         ("default_threads", plain),
+                         ("doubling", lambda mdl=mdl: redesign(mdl, 1e3, 10.0,
+                                                               solver="doubling"))):
             fn()
             ts = []
             for _ in range(reps):
@@ -255,10 +257,12 @@ def run() -> str:
                  f"({b['read_bandwidth_GBps']:.1f} GB/s) -> {b['fraction_of_ceiling']:.0%}")
     rd = redesign_ms()
     data["redesign_ms"] = rd
-    lines.append("redesign (realize + K + C + F) ms: single-thread p50/p99 | default p50/p99")
+    lines.append("redesign (realize + K + C + F) ms: single-thread p50/p99 | default p50/p99 | "
+                 "doubling p50/p99 (ratio of p50 to single-thread scipy)")
     for n, v in rd.items():
-        s, d = v["single_thread"], v["default_threads"]
-        lines.append(f"  n={n:>2}: {s['p50']:.3f}/{s['p99']:.3f} | {d['p50']:.3f}/{d['p99']:.3f}")
+        s, d, q = v["single_thread"], v["default_threads"], v["doubling"]
+        lines.append(f"  n={n:>2}: {s['p50']:.3f}/{s['p99']:.3f} | {d['p50']:.3f}/{d['p99']:.3f}"
+                     f" | {q['p50']:.3f}/{q['p99']:.3f} ({q['p50'] / s['p50']:.2f}x)")
     j = jit_first_call()
     data["jit"] = j
     lines.append(f"JIT first call LMS(6,2,2) run+update in a fresh process: cold {j['cold_s']:.2f}"

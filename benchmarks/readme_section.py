@@ -41,10 +41,16 @@ def section(data: dict) -> str:
     u = ", ".join(f"{tuple(x['size'])}: {x['ns'] / 1e3:.2f} µs" for x in data["update"])
     L += [f"Streaming `update()` per call: {u}.", "",
           "Redesign (realize + K + C + F), ms, BLAS single-threaded (`equivsys.design.fast`):", "",
-          "| n | p50 | p99 | default threads p50 | default p99 |", "|---|---|---|---|---|"]
+          "| n | p50 | p99 | default threads p50 | default p99 | doubling p50 | doubling p99 |",
+          "|---|---|---|---|---|---|---|"]
     for n, v in data["redesign_ms"].items():
         s, d = v["single_thread"], v["default_threads"]
-        L.append(f"| {n} | {s['p50']:.3f} | {s['p99']:.3f} | {d['p50']:.3f} | {d['p99']:.3f} |")
+        q = v.get("doubling", {"p50": float("nan"), "p99": float("nan")})
+        L.append(f"| {n} | {s['p50']:.3f} | {s['p99']:.3f} | {d['p50']:.3f} | {d['p99']:.3f} "
+                 f"| {q['p50']:.3f} | {q['p99']:.3f} |")
+    L += ["", "`doubling` is `redesign(..., solver=\"doubling\")`: both Riccati equations by "
+          "structure-preserving doubling (`equivsys.design.doubling`, cross-checked against "
+          "scipy to 1e-10), the scipy path as its fallback."]
     j = data["jit"]
     L += ["", f"JIT: first call in a fresh process {j['cold_s']:.2f} s cold, "
           f"{j['cached_s']:.2f} s with the on-disk kernel cache."]
