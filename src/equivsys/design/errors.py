@@ -28,7 +28,28 @@ class DesignError(ValueError):
     """
 
 
-class UncontrollableModeError(DesignError):
+class ModeError(DesignError):
+    """A PBH test failed; ``.eigenvalues`` holds the offending modes.
+
+    Parameters
+    ----------
+    message : str
+        Explanation naming the modes.
+    eigenvalues : array_like, complex
+        The modes that fail the PBH test.
+
+    Examples
+    --------
+    >>> ModeError("mode z = 1.1 fails", [1.1]).eigenvalues.tolist()
+    [(1.1+0j)]
+    """
+
+    def __init__(self, message: str, eigenvalues=()):
+        super().__init__(message)
+        self.eigenvalues = np.asarray(eigenvalues, dtype=complex)
+
+
+class UncontrollableModeError(ModeError):
     """``(Phi, Gamma)`` is not stabilizable; ``.eigenvalues`` holds the offending modes.
 
     Parameters
@@ -45,12 +66,8 @@ class UncontrollableModeError(DesignError):
     [(1.1+0j)]
     """
 
-    def __init__(self, message: str, eigenvalues=()):
-        super().__init__(message)
-        self.eigenvalues = np.asarray(eigenvalues, dtype=complex)
 
-
-class UndetectableModeError(DesignError):
+class UndetectableModeError(ModeError):
     """``(Phi, H)`` (or the state weight) is not detectable; ``.eigenvalues`` lists the modes.
 
     Parameters
@@ -66,10 +83,6 @@ class UndetectableModeError(DesignError):
     >>> err.eigenvalues.tolist()
     [(1.1+0j)]
     """
-
-    def __init__(self, message: str, eigenvalues=()):
-        super().__init__(message)
-        self.eigenvalues = np.asarray(eigenvalues, dtype=complex)
 
 
 class RiccatiError(DesignError):

@@ -20,12 +20,12 @@ from equivsys.scenarios import load_scenario
 from equivsys.scenarios.adaptive import controller_from_scenario
 from equivsys.scenarios.closed_loop import (
     build_command,
+    build_plant_and_sensor,
     closed_loop_poles,
     continuous_plant,
     damping,
 )
 from equivsys.sim.loop import simulate
-from equivsys.sim.plants import Fault, Plant
 from equivsys.sim.signals import sample_times
 from equivsys.supervise.assembly import continuous_input_matrix, gamma_from_numerator
 
@@ -74,11 +74,10 @@ def run_vi_a(name: str) -> dict:
     dt = 1.0 / d["sampling"]["rate_hz"]
     t = sample_times(d["sampling"]["rate_hz"], d["sampling"]["duration_s"])
     ss = continuous_plant(sc)
-    plant = Plant(ss, dt, faults=[Fault(t=f["t"], B_scale=f.get("B_scale"))
-                                  for f in d.get("faults", [])])
+    plant, sensor = build_plant_and_sensor(sc, int(d.get("seed", 0)))
     ctl = controller_from_scenario(sc)
     watch = _Watch(ctl, dt)
-    rec = simulate(plant, watch, build_command(sc, t, 1))
+    rec = simulate(plant, watch, build_command(sc, t, 1), sensor=sensor)
     failed = discretize(StateSpace(ss.A, np.asarray(ss.B) * 0.5, ss.H), dt)
     upd = [e for e in ctl.events if e["kind"] == "update-model"]
     out = {"record": rec, "controller": ctl, "installs": watch.installs,

@@ -24,13 +24,15 @@ __all__ = ["continuous_plant", "plant_modes", "design_model", "build_compensator
            "prepare_closed_loop", "finish_closed_loop", "run_closed_loop", "score"]
 
 
-def continuous_plant(scenario: Scenario) -> StateSpace:
-    """The scenario's continuous plant (before any fault).
+def continuous_plant(scenario: Scenario, modes=None) -> StateSpace:
+    """The scenario's continuous plant (before any fault): matrices, modes or chain.
 
     Parameters
     ----------
     scenario : Scenario
         Validated scenario.
+    modes : sequence of int, optional
+        1-based subset of a modal plant's modes (default all).
 
     Returns
     -------
@@ -38,6 +40,10 @@ def continuous_plant(scenario: Scenario) -> StateSpace:
         Continuous plant.
     """
     p = scenario.data["plant"]
+    if modes is not None:
+        if "modes" not in p:
+            raise ScenarioError(f"{scenario.source}: plant: mode subsets need the modal form")
+        return modal_plant([p["modes"][i - 1] for i in modes])
     if "chain" in p:
         c = p["chain"]
         return mass_spring_chain(c["masses"], c["springs"], c["zeta"], c["actuators"],

@@ -23,7 +23,7 @@ from equivsys.models import (
     theoretical_arma,
 )
 from equivsys.scenarios.loader import Scenario, ScenarioError
-from equivsys.sim.plants import modal_plant, simulate_open_loop
+from equivsys.sim.plants import simulate_open_loop
 from equivsys.sim.signals import pulsed_wave, sample_times, square_wave, table_3_1
 
 __all__ = ["Result", "run_scenario", "resume_run", "RunInterrupted", "build_plant",
@@ -81,7 +81,7 @@ class Result:
 
 
 def build_plant(scenario: Scenario, modes=None) -> StateSpace:
-    """Continuous plant of a scenario (``[plant]`` A/B/H or modal form).
+    """Continuous plant of a scenario; see :func:`~equivsys.scenarios.closed_loop.continuous_plant`.
 
     Parameters
     ----------
@@ -95,13 +95,9 @@ def build_plant(scenario: Scenario, modes=None) -> StateSpace:
     StateSpace
         Continuous plant.
     """
-    plant = scenario.data["plant"]
-    if "modes" in plant:
-        sel = plant["modes"] if modes is None else [plant["modes"][i - 1] for i in modes]
-        return modal_plant(sel)
-    if modes is not None:
-        raise ScenarioError(f"{scenario.source}: plant: mode subsets need the modal form")
-    return StateSpace(plant["A"], plant["B"], plant["H"])
+    from equivsys.scenarios.closed_loop import continuous_plant
+
+    return continuous_plant(scenario, modes)
 
 
 def true_models(scenario: Scenario):
