@@ -7,9 +7,15 @@ weights and divides sigma_c by 2 y_amp: the RMS values are spec 03 section 3.4's
 .294, halved. The thesis's .182 is matched; .126 / .083 are not (docs/chapter6.md).
 """
 
+import copy
+
+import numpy as np
 import pytest
 
+from equivsys.design import design_compensator
 from equivsys.scenarios import load_scenario, run_scenario
+from equivsys.scenarios.closed_loop import design_model, plant_modes
+from equivsys.scenarios.loader import validate
 
 
 @pytest.fixture(scope="module")
@@ -35,20 +41,71 @@ def test_sigma_c_decreases_with_modes(runs, capsys):
 
 def test_vi_b_mimo_exact_below_siso(runs):
     """Spec 03 section 3.5: the second collocated pair adds damping; the exact-model MIMO loop
-    follows better (per output) than the SISO exact-3 loop (thesis .038 vs .083). The IMLMS-built
-    MIMO model (thesis .051) is not implemented yet (docs/chapter6.md)."""
+    follows better (per output) than the SISO exact-3 loop (thesis .038 vs .083; here .127 vs
+    .147, sigma_c per output = RMS over both outputs / sqrt 2, / 2 y_amp)."""
     mimo = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     assert mimo["closed_loop_stable"]
     assert mimo["sigma_c_per_output"] < runs[3].metrics["sigma_c_per_output"]
 
 
+def _mimo_summary(result):
+    """Identified frequencies (rad/unit) and per-output sigma_c per 50-unit window."""
+    dt = 1.0 / result.scenario.data["sampling"]["rate_hz"]
+    freqs = [max(abs(np.angle(complex(*z))) for z in e["identified_poles"]) / dt
+             for e in result.events if e.get("identified_poles")]
+    r = result.y.shape[1]
+    return freqs, [result.metrics[f"sigma_c_{w}"] / np.sqrt(r)
+                   for w in ("0_50s", "50_100s", "100_150s")]
+
+
 def test_vi_b_mimo_imlms_built_pinned(runs):
-    """Spec 03 section 3.5: exact < IMLMS holds; 'both below the SISO values' is not reached for
-    the IMLMS-built MIMO model (per-output sigma_c .257 against SISO exact-3 .147; identified
-    modes .93 and 2.37 rad/unit, 7 % and 6 % low with the untuned SISO step sizes). Pinned;
-    docs/chapter6.md explains."""
-    imlms = run_scenario(load_scenario("spacecraft-mimo")).metrics
+    """Spec 03 section 3.5 (thesis: exact .038 < IMLMS-built .051, both below SISO): exact <
+    IMLMS holds; "below the SISO values" is not reached. Compared as Table 6.1's IMLMS-3 column
+    (benchmarks/calibrate_mimo.py, docs/chapter6.md): per-output sigma_c over 100-150 .288
+    against SISO IMLMS-3 .151 and exact-3 .147; modes .927 and 2.370 rad/unit with the SISO step
+    sizes (thesis 1.04, 2.52)."""
+    res = run_scenario(load_scenario("spacecraft-mimo"))
+    imlms = res.metrics
     exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
+    freqs, s = _mimo_summary(res)
     assert imlms["closed_loop_stable"]
-    assert exact["sigma_c_per_output"] < imlms["sigma_c_per_output"]
-    assert imlms["sigma_c_per_output"] == pytest.approx(0.257, abs=0.01)
+    assert exact["sigma_c_per_output"] < s[2]
+    assert freqs == pytest.approx([0.927, 2.370], abs=0.005)  # thesis 1.04, 2.52
+    assert s[2] == pytest.approx(0.288, abs=0.01)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert imlms["sigma_c_per_output"] == pytest.approx(0.257, abs=0.01)  # whole run, 0-150
+
+
+def test_vi_b_mimo_imlms_inputs_collinear():
+    """Why the IMLMS-built MIMO loop cannot match the exact one (spec 03 section 3.5): the
+    rigid-only compensator drives both actuators in the ratio of the rigid-body input matrix
+    (b1 / b2 = m2 / m3 = .254); the numerator updates lie along past inputs, so every identified
+    block, and every redesign, keeps u along that direction for the whole run."""
+    res = run_scenario(load_scenario("spacecraft-mimo"))
+    b = plant_modes(res.scenario)[0]["b"]
+    U = np.asarray(res.u)
+    for k in (0, 1000, 2000):
+        s = np.linalg.svd(U[k:k + 1000], compute_uv=False)
+        assert s[1] < 1e-9 * s[0]
+        big = np.abs(U[k:k + 1000, 1]) > 1e-6
+        assert np.median(U[k:k + 1000, 0][big] / U[k:k + 1000, 1][big]) == pytest.approx(
+            b[0] / b[1], rel=1e-6)
+
+
+def test_vi_b_mimo_ceiling_along_rigid_direction(runs):
+    """The best a loop with u along the rigid-body direction can do: the exact 3-mode MIMO
+    design with its input matrix projected on that direction gives sigma_c per output .182
+    (0-50), above SISO exact-3 (.147; thesis .083), so no IMLMS step-size setting of
+    spacecraft-mimo reaches "below the SISO values" (docs/chapter6.md)."""
+    sc = load_scenario("spacecraft-mimo-exact")
+    v = np.asarray(plant_modes(sc)[0]["b"], float)
+    v /= np.linalg.norm(v)
+    mdl = design_model(sc)
+    c = design_compensator(np.array(mdl.A), np.array(mdl.B) @ np.outer(v, v), np.array(mdl.H),
+                           1000.0, 100.0, setpoint="pinv-always")
+    d = copy.deepcopy(sc.data)
+    d["compensator"].update(source="published", K=np.asarray(c.K).tolist(),
+                            C=np.asarray(c.C).tolist(), F=np.asarray(c.F).tolist())
+    m = run_scenario(validate(d, "spacecraft-mimo-exact, input along v")).metrics
+    assert m["closed_loop_stable"]
+    assert m["sigma_c_per_output"] > runs[3].metrics["sigma_c_per_output"]
+    assert m["sigma_c_per_output"] == pytest.approx(0.182, abs=0.005)  # thesis exact MIMO .038

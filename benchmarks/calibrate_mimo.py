@@ -1,0 +1,208 @@
+"""Section VI-B MIMO (spec 03 section 3.5): diagnosis and IMLMS step-size calibration.
+
+Prints the numbers quoted in docs/chapter6.md (VI-B MIMO) and pinned in
+tests/reproduction/test_spacecraft_exact.py:
+
+1. the rigid-only MIMO loop (the compensator of stage 1) on the full plant: it is unstable by
+   spillover into the third mode, unlike the SISO one;
+2. the input records of the model-building run: the two actuators move in the fixed ratio
+   m2 : m3 (the rigid-body input direction v) in every window, so every identified block has
+   its input matrix along v and every redesign keeps u along v;
+3. the stage-1 equation-error least-squares cost over the incremental frequency (alpha_2 = -1,
+   numerator by least squares) on the 0-50 record: it has a single minimum, at the third mode;
+4. the ceiling of a loop whose inputs stay along v: the exact 2- and 3-mode designs with the input
+   matrix projected on v, run 150 units;
+5. a grid over the per-stage IMLMS step sizes of ``spacecraft-mimo``, ranked by stability,
+   identified frequencies within 5 % (spec 03 section 3.4) and the per-output sigma_c over
+   100-150 (the Table 6.1 IMLMS-3 window).
+
+Usage::
+
+    python benchmarks/calibrate_mimo.py            # everything (about 30 s)
+    python benchmarks/calibrate_mimo.py --no-grid  # items 1-4 and the scenario as shipped
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import sys
+
+import numpy as np
+
+from equivsys.design import design_compensator
+from equivsys.models import discretize
+from equivsys.scenarios import load_scenario, run_scenario
+from equivsys.scenarios.closed_loop import (
+    build_compensator,
+    closed_loop_poles,
+    continuous_plant,
+    design_model,
+    plant_modes,
+)
+from equivsys.scenarios.loader import validate
+
+#: (mu_alpha stage 1, mu_beta stage 1, mu_alpha stage 2, mu_beta stage 2): grid point with both
+#: modes within 5 % and the thesis's 1.04 / 2.52 rad/unit; robust to +/- 20 % on each value
+CALIBRATED = (3.0, 0.0015, 7.0, 0.003)
+WINDOWS = ("0_50s", "50_100s", "100_150s")
+LONG = {"sampling": {"duration_s": 150.0}, "merit": {"windows": [[0, 50], [50, 100], [100, 150]]}}
+
+
+def variant(name: str, overrides: dict):
+    """The scenario ``name`` with ``{table: {key: value}}`` overrides (None deletes a key)."""
+    d = copy.deepcopy(load_scenario(name).data)
+    for table, kv in overrides.items():
+        for key, value in kv.items():
+            if value is None:
+                d.get(table, {}).pop(key, None)
+            else:
+                d.setdefault(table, {})[key] = value
+    return validate(d, f"{name} (variant)")
+
+
+def summary(result) -> dict:
+    """Identified frequencies (rad/unit) and per-output sigma_c per 50-unit window."""
+    dt = 1.0 / result.scenario.data["sampling"]["rate_hz"]
+    r = result.y.shape[1]
+    freqs = [float(np.max(np.abs(np.angle(np.array([complex(*z) for z in e["identified_poles"]])))
+                     / dt)) for e in result.events if e.get("identified_poles")]
+    m = result.metrics
+    return {"freqs": freqs,
+            "sigma_c": [m.get(f"sigma_c_{w}", float("nan")) / np.sqrt(r) for w in WINDOWS],
+            "sigma_c_run": m["sigma_c_per_output"], "stable": m["closed_loop_stable"],
+            "max_abs_z": m["closed_loop_max_abs_z"],
+            "reinit": sum(e["kind"] == "reinit-identifier" for e in result.events)}
+
+
+def rigid_only_loops() -> dict:
+    """Max |z| (and its frequency) of the rigid-only compensators on the full plant."""
+    out = {}
+    for name, over in (("spacecraft-exact-1", {}),
+                       ("spacecraft-mimo-exact", {"compensator": {"model_modes": [1]},
+                                                  "design": {"setpoint": "pinv-always"}})):
+        sc = variant(name, over)
+        dt = 1.0 / sc.data["sampling"]["rate_hz"]
+        d = discretize(continuous_plant(sc), dt)
+        p = closed_loop_poles(d.A, d.B, d.H, build_compensator(sc))
+        z = p[np.argmax(np.abs(p))]
+        out[name] = (float(abs(z)), float(abs(np.angle(z)) / dt),
+                     float(dt / np.log(abs(z))) if abs(z) > 1 else float("inf"))
+    return out
+
+
+def input_collinearity(result) -> list:
+    """Per 50-unit window: correlation of u1, u2, their singular values and the ratio u1/u2."""
+    U = np.asarray(result.u)
+    out = []
+    for k in range(0, U.shape[0], 1000):
+        u = U[k:k + 1000]
+        s = np.linalg.svd(u, compute_uv=False)
+        big = np.abs(u[:, 1]) > 1e-6
+        out.append((float(np.corrcoef(u.T)[0, 1]), s.tolist(),
+                    float(np.median(u[big, 0] / u[big, 1]))))
+    return out
+
+
+def stage1_cost_profile(result, omegas) -> np.ndarray:
+    """Equation-error LS cost of stage 1 (rigid body known, alpha_2 = -1) over the frequency."""
+    dt = 1.0 / result.scenario.data["sampling"]["rate_hz"]
+    Y, U = np.asarray(result.y)[:1000], np.asarray(result.u)[:1000]
+    W = Y.copy()
+    W[1:] -= 2 * Y[:-1]
+    W[2:] += Y[:-2]                      # prefiltered by the known (z - 1)^2
+    Phi = np.column_stack([U[4 - i:U.shape[0] - i, j] for j in range(U.shape[1])
+                           for i in range(1, 5)])
+    J = []
+    for om in omegas:
+        a1 = 2 * np.cos(om * dt)
+        tot = 0.0
+        for lo in range(Y.shape[1]):
+            z = W[4:, lo] - a1 * W[3:-1, lo] + W[2:-2, lo]
+            th = np.linalg.lstsq(Phi, z, rcond=None)[0]
+            tot += float(np.sum((z - Phi @ th) ** 2))
+        J.append(tot)
+    return np.array(J)
+
+
+def ceiling() -> dict:
+    """Exact 2- and 3-mode MIMO designs, full input matrix and projected on v (150 units)."""
+    out = {}
+    v = np.asarray(plant_modes(load_scenario("spacecraft-mimo"))[0]["b"], float)
+    v /= np.linalg.norm(v)
+    for modes in ([1, 2], [1, 2, 3]):
+        mdl = design_model(variant("spacecraft-mimo-exact",
+                                   {"compensator": {"model_modes": modes}}))
+        for tag, P in (("full", np.eye(2)), ("along v", np.outer(v, v))):
+            c = design_compensator(np.array(mdl.A), np.array(mdl.B) @ P, np.array(mdl.H), 1000.0,
+                                   100.0, setpoint="pinv-always")
+            sc = variant("spacecraft-mimo-exact", {
+                **LONG, "compensator": {"model_modes": modes, "source": "published",
+                                        "K": np.asarray(c.K).tolist(),
+                                        "C": np.asarray(c.C).tolist(),
+                                        "F": np.asarray(c.F).tolist()}})
+            out[(len(modes), tag)] = summary(run_scenario(sc))
+    return out
+
+
+def grid():
+    """Per-stage step sizes of spacecraft-mimo, ranked (stable, freqs within 5 %, sigma_c)."""
+    rows = []
+    for a1, b1, a2, b2 in itertools.product((1.0, 2.0, 3.0), (0.001, 0.0015),
+                                            (3.0, 5.0, 7.0), (0.002, 0.003, 0.005)):
+        s = summary(run_scenario(variant("spacecraft-mimo", {"identifier": {
+            "mu_alpha": [a1, 0.0, a2, 0.0], "mu_beta": [b1, b2]}})))
+        ok = (len(s["freqs"]) == 2 and abs(s["freqs"][0] - 1.0) < 0.05
+              and abs(s["freqs"][1] / 2.52 - 1) < 0.05)
+        rows.append(((not s["stable"], not ok, s["sigma_c"][2]), (a1, b1, a2, b2), s))
+    rows.sort(key=lambda r: r[0])
+    return rows
+
+
+def fmt(s: dict) -> str:
+    f = ", ".join(f"{v:.3f}" for v in s["freqs"])
+    sc = " / ".join(f"{v:.3f}" for v in s["sigma_c"])
+    return (f"modes [{f}] rad/unit; sigma_c per output {sc} (0-50 / 50-100 / 100-150), "
+            f"whole run {s['sigma_c_run']:.3f}; final loop max|z| {s['max_abs_z']:.5f}"
+            f"{'' if s['stable'] else ' UNSTABLE'}; reinit {s['reinit']}")
+
+
+def main(argv) -> None:
+    print("1. rigid-only compensator on the full plant: max|z|, its frequency, e-folding time")
+    for k, (z, w, tau) in rigid_only_loops().items():
+        print(f"   {k:24s} |z| = {z:.5f} at {w:.3f} rad/unit, e-folding {tau:.1f} units")
+    shipped = run_scenario(load_scenario("spacecraft-mimo"))
+    print("2. inputs of spacecraft-mimo per 50-unit window: corr(u1, u2), singular values, u1/u2")
+    m = plant_modes(load_scenario("spacecraft-mimo"))
+    print(f"   rigid-body input direction b = {np.round(m[0]['b'], 4).tolist()}, "
+          f"b1/b2 = {m[0]['b'][0] / m[0]['b'][1]:.4f}")
+    for i, (c, s, q) in enumerate(input_collinearity(shipped)):
+        print(f"   {50 * i:3d}-{50 * i + 50:3d}: corr {c:.6f}, sv {s[0]:.3g} / {s[1]:.2g}, "
+              f"u1/u2 {q:.4f}")
+    om = np.linspace(0.6, 3.0, 49)
+    print("3. stage-1 equation-error LS cost (0-50 record), argmin over 0.6-3.0 rad/unit:")
+    siso = run_scenario(load_scenario("spacecraft-model-building"))
+    for tag, res in (("SISO", siso), ("MIMO", shipped)):
+        J = stage1_cost_profile(res, om)
+        print(f"   {tag}: argmin {om[np.argmin(J)]:.2f} rad/unit; J(1.0)/J_min "
+              f"{np.interp(1.0, om, J) / J.min():.1f}")
+    print("4. ceiling (exact models, 150 units; sigma_c per output):")
+    for (k, tag), s in ceiling().items():
+        sc = " / ".join(f"{v:.3f}" for v in s["sigma_c"])
+        print(f"   exact {k} modes, input {tag:7s}: {sc}, max|z| {s['max_abs_z']:.5f}")
+    e3 = run_scenario(load_scenario("spacecraft-exact-3")).metrics["sigma_c"]
+    print(f"   SISO exact-3: {e3:.3f}; SISO IMLMS-3 (100-150): "
+          f"{siso.metrics['sigma_c_100_150s']:.3f}")
+    print("5. spacecraft-mimo as shipped:", fmt(summary(shipped)))
+    a1, b1, a2, b2 = CALIBRATED
+    cal = variant("spacecraft-mimo", {"identifier": {"mu_alpha": [a1, 0.0, a2, 0.0],
+                                                     "mu_beta": [b1, b2]}})
+    print(f"   calibrated {CALIBRATED}:", fmt(summary(run_scenario(cal))))
+    if "--no-grid" not in argv:
+        print("   grid (mu_alpha, mu_beta of stage 1, mu_alpha, mu_beta of stage 2), best 10:")
+        for _, p, s in grid()[:10]:
+            print(f"   {p}: {fmt(s)}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
