@@ -3,6 +3,12 @@
 Baseline, measured in the same run: the same closed loop written as one augmented linear
 recursion ``[x; xh](k+1) = A_cl [x; xh](k) + B_cl y_com(k)`` in a numpy loop (the least work a
 Python-level loop can do per sample).
+
+Second table (issue 8 item 3): the compiled loop of :mod:`equivsys.sim.compiled` on long runs
+(10^6 samples), against the per-sample Python path of the same objects (bit-identical results)
+and the numpy augmented recursion, for a fixed compensator (n = 2 and 6) and the adaptive
+spacecraft model-building configuration (decision interval 1 s). Written to
+``benchmarks/results.json`` under ``"closed_loop"``.
 """
 
 from __future__ import annotations
@@ -38,6 +44,124 @@ def _baseline(sc) -> float:
     return t.size / (time.perf_counter() - t0)
 
 
+def _fixed_setup(n_states: int, N: int):
+    from equivsys import StateSpace
+    from equivsys.design import design_compensator
+
+    nm = n_states // 2
+    A = np.zeros((n_states, n_states))
+    for i in range(nm):
+        w = 1.0 + 0.8 * i
+        A[2 * i, 2 * i + 1] = 1.0
+        A[2 * i + 1, 2 * i] = -w * w
+        A[2 * i + 1, 2 * i + 1] = -0.1 * w
+    B = np.zeros((n_states, 1))
+    B[1::2, 0] = 1.0
+    H = np.zeros((1, n_states))
+    H[0, ::2] = 1.0
+    ss = StateSpace(A, B, H)
+    d = discretize(ss, 0.05)
+    comp = design_compensator(d.A, d.B, d.H, 1e3, 10.0)
+    cmd = np.where((np.arange(N) // 400) % 2, 0.5, -0.5)[:, None]
+    return ss, comp, cmd
+
+
+def _fixed_ns(n_states: int, N: int, compiled: bool) -> float:
+    from copy import deepcopy
+
+    from equivsys.sim.loop import Simulation
+    from equivsys.sim.plants import Plant
+
+    ss, comp, cmd = _fixed_setup(n_states, N)
+    best = np.inf
+    for _ in range(3 if compiled else 1):
+        sim = Simulation(Plant(ss, 0.05), deepcopy(comp), cmd, compiled=compiled)
+        t0 = time.perf_counter()
+        sim.run()
+        best = min(best, time.perf_counter() - t0)
+    return best / N * 1e9
+
+
+def _augmented_ns(n_states: int, N: int) -> float:
+    ss, c, cmd = _fixed_setup(n_states, N)
+    p = discretize(ss, 0.05)
+    A = np.block([[p.A, -p.B @ c.C], [c.K @ p.H, c.Phi - c.Gamma @ c.C - c.K @ c.H]])
+    B = np.vstack([p.B @ c.F, c.Gamma @ c.F])
+    x = np.zeros(A.shape[0])
+    t0 = time.perf_counter()
+    for k in range(N):
+        x = A @ x + B @ cmd[k]
+    return (time.perf_counter() - t0) / N * 1e9
+
+
+def _adaptive_rate(N: int, compiled: bool) -> float:
+    import copy
+
+    from equivsys.scenarios.closed_loop import prepare_closed_loop
+    from equivsys.scenarios.loader import validate
+
+    data = copy.deepcopy(load_scenario("spacecraft-model-building").data)
+    rate = data["sampling"]["rate_hz"]
+    data["sampling"]["duration_s"] = N / rate
+    data.pop("merit", None)
+    sc = validate(data, "bench:spacecraft-model-building-long")
+    best = np.inf
+    for _ in range(2 if compiled else 1):
+        sim = prepare_closed_loop(sc, 1)
+        sim.compiled = compiled
+        t0 = time.perf_counter()
+        sim.run()
+        best = min(best, time.perf_counter() - t0)
+    return sim.N / best
+
+
+def compiled_loop() -> tuple[dict, list[str]]:
+    """Compiled closed loop on long runs: ns/sample and samples/s with same-run baselines.
+
+    Returns
+    -------
+    dict, list of str
+        The figures (for results.json) and the printed lines.
+    """
+    from equivsys.sim import compiled as _c
+
+    _fixed_ns(2, 2000, True)  # compile (or load from the disk cache) first
+    out = {"fixed": [], "adaptive": {}}
+    lines = ["compiled closed loop (issue 8 item 3), 10^6 samples; python = the per-sample path "
+             "of the same objects (bit-identical), numpy = augmented recursion",
+             f"{'fixed compensator':18s} {'compiled':>10} {'python':>10} {'numpy':>10} "
+             f"{'py/comp':>8}"]
+    for n in (2, 6):
+        tc = _fixed_ns(n, 1_000_000, True)
+        tp = _fixed_ns(n, 20_000, False)
+        ta = _augmented_ns(n, 50_000)
+        out["fixed"].append(dict(n=n, compiled_ns=tc, python_ns=tp, numpy_ns=ta))
+        lines.append(f"{'n = ' + str(n):18s} {tc:8.0f}ns {tp:8.0f}ns {ta:8.0f}ns {tp / tc:8.0f}")
+    rc = _adaptive_rate(1_000_000, True)
+    rp = _adaptive_rate(20_000, False)
+    out["adaptive"] = dict(scenario="spacecraft-model-building", decision_interval_s=1.0,
+                           samples=1_000_000, compiled_per_s=rc, python_per_s=rp)
+    lines.append(f"adaptive spacecraft (decisions every 1 s): compiled {rc:.3g} samples/s, "
+                 f"python {rp:.3g} samples/s ({rc / rp:.0f}x); chunk {_c.CHUNK}")
+    return out, lines
+
+
+def _store(key: str, value) -> None:
+    import json
+    import os
+    import tempfile
+    from pathlib import Path
+
+    here = Path(__file__).parent
+    path = here / "results.json"
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data[key] = value
+    fd, tmp = tempfile.mkstemp(dir=here, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2)
+    os.replace(tmp, path)
+
+
 def run() -> str:
     """Time each closed-loop scenario and return the printed table.
 
@@ -48,6 +172,7 @@ def run() -> str:
     """
     lines = ["closed loop, samples/s (best of 3); ratio = equivsys / numpy augmented recursion",
              f"{'scenario':28s} {'samples':>8} {'equivsys':>10} {'baseline':>10} {'ratio':>7}"]
+    scen = []
     for name in SCENARIOS:
         try:
             sc = load_scenario(name)
@@ -63,7 +188,12 @@ def run() -> str:
         rate = res.t.size / best
         base = max(_baseline(sc) for _ in range(3))
         lines.append(f"{name:28s} {res.t.size:8d} {rate:10.0f} {base:10.0f} {rate / base:7.3f}")
-    return "\n".join(lines)
+        scen.append(dict(scenario=name, samples=int(res.t.size), samples_per_s=rate,
+                         run_s=best, baseline_per_s=base))
+    cl, more = compiled_loop()
+    cl["scenarios"] = scen
+    _store("closed_loop", cl)
+    return "\n".join(lines + more)
 
 
 if __name__ == "__main__":

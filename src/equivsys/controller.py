@@ -93,6 +93,9 @@ class AdaptiveController:
     (1,)
     """
 
+    #: Not part of the saved state (see :mod:`equivsys.state`).
+    _transient_attrs = ("_sim",)
+
     def __init__(self, model: ModalModel, compensator: Compensator, identifier,
                  supervisor: SupervisorConfig, design: dict, dt: float, y_amp: float = 1.0, *,
                  update: str = "gamma", merit_normalization: str = "y_amp",
@@ -266,6 +269,61 @@ class AdaptiveController:
             self._decide(t)
         self.k += 1
         return u
+
+    def run_until(self, k_stop: int, plant, command, *, sensor=None, excitation=None):
+        """Run the closed loop with ``plant`` up to sample ``k_stop`` on the compiled path.
+
+        Between supervisor decision instants the samples run in one compiled kernel
+        (:mod:`equivsys.sim.compiled`: plant, sensor, compensator, identifier, figures of
+        merit); the decision samples, and any sample that needs Python (a fault, a non-finite
+        measurement), run through :meth:`step`. The result is bit-identical to calling
+        :meth:`step` sample by sample (with the plant advanced in between, as the simulator
+        does). Call again with a larger ``k_stop`` to continue: the loop (plant, command,
+        sensor) given at the first call is kept.
+
+        Parameters
+        ----------
+        k_stop : int
+            Stop before this sample index (0-based, counted from the first call).
+        plant : Plant
+            The continuous plant (advanced in place; the controller still sees only its
+            measurements).
+        command : array_like, shape (N, r)
+            Commanded outputs for the whole run (N >= k_stop).
+        sensor : Sensor, optional
+            Sensor errors.
+        excitation : array_like, shape (N, m), optional
+            Added to the control before the actuator.
+
+        Returns
+        -------
+        Record
+            The log of the samples run so far (:class:`~equivsys.sim.loop.Record`; arrays of
+            length N, filled up to ``k_stop``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from equivsys.scenarios import load_scenario
+        >>> from equivsys.scenarios.closed_loop import build_plant_and_sensor
+        >>> sc = load_scenario("spacecraft-model-building")
+        >>> ctl = AdaptiveController.from_config(sc)
+        >>> plant, sensor = build_plant_and_sensor(sc, sc.data.get("seed", 0))
+        >>> rec = ctl.run_until(100, plant, np.full((200, 1), 0.5), sensor=sensor)
+        >>> ctl.k, plant.k
+        (100, 100)
+        """
+        from equivsys.sim.loop import Simulation
+
+        sim = getattr(self, "_sim", None)
+        if sim is None or sim.plant is not plant:
+            sim = Simulation(plant, self, command, sensor=sensor, excitation=excitation)
+            self._sim = sim
+        k_stop = int(k_stop)
+        if not 0 <= k_stop <= sim.N:
+            raise ValueError(f"k_stop: expected 0 <= k_stop <= {sim.N}, got {k_stop}")
+        sim.run(until=k_stop)
+        return sim.record
 
     # -- protective rules (spec 02 section 8.4 items 1-2; opt-in) -----------------------------
     def _protect(self, t: float, y, u) -> np.ndarray:

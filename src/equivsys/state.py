@@ -120,7 +120,9 @@ def _encode(v, arrays: dict, path: str):
     name = f"{type(v).__module__}.{type(v).__qualname__}"
     if name in _classes():
         # compiled kernels are not state: they are re-derived from the sizes on load
-        items = {k: x for k, x in vars(v).items() if not _is_kernel(x)}
+        # nor is a loop a controller runs with (``run_until``): the plant is the caller's
+        skip = getattr(type(v), "_transient_attrs", ())
+        items = {k: x for k, x in vars(v).items() if not _is_kernel(x) and k not in skip}
         return {"__object__": name,
                 "state": {k: _encode(x, arrays, f"{path}.{k}") for k, x in items.items()}}
     raise TypeError(f"{path}: cannot store a {type(v).__name__} (not a data type of equivsys)")

@@ -16,6 +16,7 @@ from equivsys import AdaptiveController
 from equivsys.models import StateSpace, discretize
 from equivsys.scenarios import load_scenario
 from equivsys.scenarios.closed_loop import build_command, closed_loop_poles, damping
+from equivsys.sim.plants import Fault, Plant
 from equivsys.sim.signals import sample_times
 
 DT = 0.05
@@ -31,17 +32,18 @@ def drive(name):
     ctl = AdaptiveController.from_config(sc)
     t = sample_times(20.0, 200.0)
     cmd = build_command(sc, t, 1)
-    x = np.zeros(2)
+    # the plant is simulated here, outside the simulator's loop (a Plant object: its exact
+    # ZOH arithmetic is the one the simulator's record was made with)
+    plant = Plant(StateSpace(A, [[2.0], [0.0]], H), DT, faults=[Fault(t=25.0, B_scale=0.5)])
     ys, us, comp_75 = [], [], None
-    for k, tk in enumerate(t):
-        y = PLANT_OK.H @ x
+    for k in range(t.size):
+        y = plant.output()
         u = ctl.step(y, cmd[k])
         ys.append(y[0])
         us.append(u[0])
         if comp_75 is None and any(e["kind"] == "update-model" for e in ctl.events):
             comp_75 = ctl.compensator
-        p = PLANT_OK if tk < 25.0 else PLANT_FAILED
-        x = p.A @ x + p.B @ u
+        plant.step(u)
     return ctl, np.array(ys), np.array(us), comp_75
 
 

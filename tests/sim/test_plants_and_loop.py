@@ -33,7 +33,9 @@ def test_zoh_engine_matches_scipy_dlsim_open_loop():
     rec = simulate(p, None, np.zeros((400, 1)), excitation=u)
     d = discretize(HELI, 0.05)
     _, y_ref, _ = scipy.signal.dlsim((d.A, d.B, d.H, d.L, 0.05), u)
-    np.testing.assert_allclose(rec.y_plant, y_ref, rtol=0, atol=1e-10)
+    # the outputs grow to ~2e4 (the helicopter is unstable open loop): agreement to rounding,
+    # relative 1e-12 (the two paths sum the matrix products in different orders)
+    np.testing.assert_allclose(rec.y_plant, y_ref, rtol=1e-12, atol=1e-10)
 
 
 def test_rk2_section_5_2_flexible_mode_damping_loss():

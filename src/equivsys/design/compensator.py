@@ -14,8 +14,9 @@ the applied input to the estimator. The arithmetic of one sample is, in this ord
     innov = y - H @ xh
     xh    = Phi @ xh + Gamma @ u + K @ innov
 
-(plain matrix-vector products on float64 arrays, no fused or precombined matrices, so that a
-compiled path can repeat it operation by operation).
+(explicit left-to-right sums in :mod:`equivsys.design._arith`, no fused or precombined
+matrices; the compiled closed loop of :mod:`equivsys.sim.compiled` calls the same primitives, so
+both paths agree to the last bit).
 
 The design step that produces a compensator, :func:`~equivsys.design.synthesis.design_compensator`,
 is in :mod:`equivsys.design.synthesis`.
@@ -26,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from equivsys.design import _arith
 from equivsys.design._validate import (
     as_indices,
     as_matrix,
@@ -126,7 +128,7 @@ class Compensator:
     @property
     def y_pred(self) -> np.ndarray:
         """The filter's prediction ``H xh(k)`` of the next measurement, shape (r,) (for sigma_I)."""
-        return self._H @ self._xh
+        return _arith.predict(self._H, self._xh)
 
     # -- per-sample operation -----------------------------------------------------------------
     @staticmethod
@@ -156,7 +158,7 @@ class Compensator:
         >>> comp.control(1.0).tolist()
         [0.6]
         """
-        return self._F @ self._vec(y_com, self.r, "y_com") - self._C @ self._xh
+        return _arith.control(self._F, self._C, self._xh, self._vec(y_com, self.r, "y_com"))
 
     def update(self, y: ArrayLike, u: ArrayLike) -> None:
         """Estimator update ``xh(k+1) = Phi xh + Gamma u + K (y - H xh)`` (eq 6.6, +K).
@@ -177,8 +179,7 @@ class Compensator:
         """
         y = self._vec(y, self.r, "y")
         u = self._vec(u, self.m, "u")
-        innov = y - self._H @ self._xh
-        self._xh = self._Phi @ self._xh + self._Gamma @ u + self._K @ innov
+        self._xh = _arith.update(self._Phi, self._Gamma, self._H, self._K, self._xh, y, u)
 
     def step(self, y: ArrayLike, y_com: ArrayLike) -> np.ndarray:
         """One sample: ``u = control(y_com)``, then ``update(y, u)``; returns ``u``.

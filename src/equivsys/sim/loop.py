@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from equivsys.sim import compiled as _compiled
 from equivsys.sim.plants import Plant
 from equivsys.sim.sensors import Sensor
 from equivsys.supervise.merit import MeritTracker
@@ -86,6 +87,10 @@ class Simulation:
         Figures of merit (see :func:`simulate`).
     excitation : array_like, shape (N, m), optional
         Added to the control or the open-loop input.
+    compiled : bool
+        Run the samples between supervisor decisions in the compiled kernel of
+        :mod:`equivsys.sim.compiled` where the configuration allows (default); the record is
+        bit-identical to ``compiled=False``, the per-sample Python path.
 
     Examples
     --------
@@ -100,7 +105,8 @@ class Simulation:
     """
 
     def __init__(self, plant: Plant, controller, command, *, sensor: Sensor | None = None,
-                 identifiers=(), merit: MeritTracker | None = None, excitation=None):
+                 identifiers=(), merit: MeritTracker | None = None, excitation=None,
+                 compiled: bool = True):
         command = np.asarray(command, dtype=float)
         if command.ndim == 1:
             command = command[:, None]
@@ -119,6 +125,7 @@ class Simulation:
         self.excitation = excitation
         self.N = N
         self.k = 0
+        self.compiled = bool(compiled)
         self.ended_early = False
         self.record = Record(t=np.empty(N), y=np.empty((N, r)), y_plant=np.empty((N, r)),
                              y_com=command.copy(), u=np.empty((N, m)),
@@ -153,8 +160,9 @@ class Simulation:
         progress : callable, optional
             ``progress(k, N)`` every 1 % of the run.
         checkpoint : callable, optional
-            Called as ``checkpoint(self)`` after each sample; it decides itself when to save
-            (e.g. every few wall-clock seconds).
+            Called as ``checkpoint(self)`` after each sample (after each run of compiled
+            samples on the compiled path); it decides itself when to save (e.g. every few
+            wall-clock seconds).
 
         Returns
         -------
@@ -162,70 +170,83 @@ class Simulation:
             The log (complete once :attr:`done`).
         """
         stop = self.N if until is None else min(int(until), self.N)
-        rec, plant, controller = self.record, self.plant, self.controller
-        m = plant.m
-        has_cu = hasattr(controller, "control") and hasattr(controller, "update")
-        merit = self.merit
         every = max(1, self.N // 100)
+        fast = getattr(self, "compiled", True) and _compiled.supported(self)
         while self.k < stop:
             k = self.k
-            t = plant.t
-            yp = plant.output()
-            y = self.sensor.measure(yp, t) if self.sensor is not None else yp
-            ycom = rec.y_com[k]
-            y_model = None
-            if controller is None:
-                u = np.zeros(m) if self.excitation is None else self.excitation[k]
-                u_app = plant.saturate(u)
+            if fast:
+                # compiled runs between the samples that need Python, in 1 % slices
+                _compiled.advance(self, min(stop, (k // every + 1) * every))
             else:
-                if hasattr(controller, "y_pred"):
-                    y_model = np.asarray(controller.y_pred, dtype=float)
-                if has_cu:
-                    u = np.asarray(controller.control(ycom), dtype=float)
-                    if self.excitation is not None:
-                        u = u + self.excitation[k]
-                    u_app = plant.saturate(u)
-                    controller.update(y, u_app)
-                else:
-                    u = np.asarray(controller.step(y, ycom), dtype=float)
-                    if self.excitation is not None:
-                        u = u + self.excitation[k]
-                    u_app = plant.saturate(u)
-            y_lms = getattr(controller, "last_prediction", None)
-            for i, ident in enumerate(self.identifiers):
-                pred, _ = ident.update(y, u_app)
-                if i == 0:
-                    y_lms = pred
-            if self.own_merit:
-                merit.update(y, ycom, y_lms, y_model)
-            plant.step(u_app)
-            rec.t[k] = t
-            rec.y[k] = y
-            rec.y_plant[k] = yp
-            rec.u[k] = u_app
-            if y_model is not None:
-                rec.y_model[k] = y_model
-            if y_lms is not None:
-                rec.y_lms[k] = y_lms
-            vals = merit.values()
-            for key in rec.merit:
-                rec.merit[key][k] = vals[key]
-            self.k = k + 1
-            if progress is not None and (k % every == 0 or k == self.N - 1):
-                progress(k + 1, self.N)
+                self._sample()
+            if progress is not None:
+                if fast:
+                    progress(self.k, self.N)
+                elif k % every == 0 or k == self.N - 1:
+                    progress(k + 1, self.N)
             if checkpoint is not None:
                 checkpoint(self)
-            if getattr(controller, "stopped", False):  # loss of control: end the run cleanly
+            if getattr(self.controller, "stopped", False):  # loss of control: end cleanly
                 self._truncate()
                 break
         if self.done:
-            rec.events = list(plant.events)
-        return rec
+            self.record.events = list(self.plant.events)
+        return self.record
+
+    def _sample(self) -> None:
+        """Run sample ``k`` on the per-sample (Python) path and advance ``k``."""
+        rec, plant, controller = self.record, self.plant, self.controller
+        m = plant.m
+        k = self.k
+        t = plant.t
+        yp = plant.output()
+        y = self.sensor.measure(yp, t) if self.sensor is not None else yp
+        ycom = rec.y_com[k]
+        y_model = None
+        if controller is None:
+            u = np.zeros(m) if self.excitation is None else self.excitation[k]
+            u_app = plant.saturate(u)
+        else:
+            if hasattr(controller, "y_pred"):
+                y_model = np.asarray(controller.y_pred, dtype=float)
+            if hasattr(controller, "control") and hasattr(controller, "update"):
+                u = np.asarray(controller.control(ycom), dtype=float)
+                if self.excitation is not None:
+                    u = u + self.excitation[k]
+                u_app = plant.saturate(u)
+                controller.update(y, u_app)
+            else:
+                u = np.asarray(controller.step(y, ycom), dtype=float)
+                if self.excitation is not None:
+                    u = u + self.excitation[k]
+                u_app = plant.saturate(u)
+        y_lms = getattr(controller, "last_prediction", None)
+        for i, ident in enumerate(self.identifiers):
+            pred, _ = ident.update(y, u_app)
+            if i == 0:
+                y_lms = pred
+        merit = self.merit
+        if self.own_merit:
+            merit.update(y, ycom, y_lms, y_model)
+        plant.step(u_app)
+        rec.t[k] = t
+        rec.y[k] = y
+        rec.y_plant[k] = yp
+        rec.u[k] = u_app
+        if y_model is not None:
+            rec.y_model[k] = y_model
+        if y_lms is not None:
+            rec.y_lms[k] = y_lms
+        vals = merit.values()
+        for key in rec.merit:
+            rec.merit[key][k] = vals[key]
+        self.k = k + 1
 
 
 def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
              identifiers=(), merit: MeritTracker | None = None, excitation=None,
-             progress: Callable[[int, int], None] | None = None) -> Record:
+             progress: Callable[[int, int], None] | None = None,
+             compiled: bool = True) -> Record:
     """Run the sampled-data loop for ``len(command)`` samples.
 
     Parameters
@@ -248,6 +269,8 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
         Added to the control (identification pulses) or the open-loop input.
     progress : callable, optional
         Called as ``progress(k, N)`` every 1 % of the run.
+    compiled : bool
+        Use the compiled loop between supervisor decisions where possible (bit-identical).
 
     Returns
     -------
@@ -264,5 +287,5 @@ def simulate(plant: Plant, controller, command, *, sensor: Sensor | None = None,
     [0.0, 0.3807, 0.7251]
     """
     sim = Simulation(plant, controller, command, sensor=sensor, identifiers=identifiers,
-                     merit=merit, excitation=excitation)
+                     merit=merit, excitation=excitation, compiled=compiled)
     return sim.run(progress=progress)

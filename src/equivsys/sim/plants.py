@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from equivsys.design import _arith as _arith_d
 from equivsys.models import StateSpace, discretize
+from equivsys.sim import _arith
 
 __all__ = ["modal_plant", "mass_spring_chain", "chain_modes", "from_control", "Fault", "Plant",
            "simulate_open_loop"]
@@ -322,7 +324,7 @@ class Plant:
 
     def output(self) -> np.ndarray:
         """Plant output ``y(k) = H x(k)``, shape (r,)."""
-        return self.H @ self.x
+        return _arith_d.predict(self.H, self.x)
 
     def saturate(self, u) -> np.ndarray:
         """The input the actuator actually delivers (clipped to the current limits).
@@ -388,16 +390,10 @@ class Plant:
                 d = discretize(StateSpace(self._A, self._B, self.H), self.dt)
                 self._discrete = (np.array(d.A), np.array(d.B))
             Phi, Gam = self._discrete
-            self.x = Phi @ self.x + Gam @ drive
+            self.x = _arith.zoh(Phi, Gam, self.x, drive)
         else:
-            h = self.dt / self.substeps
-            Bu = self._B @ drive
-            x = self.x
-            for _ in range(self.substeps):
-                k1 = self._A @ x + Bu
-                k2 = self._A @ (x + h * k1) + Bu
-                x = x + 0.5 * h * (k1 + k2)
-            self.x = x
+            self.x = _arith.rk2(self._A, self._B, self.x, drive, self.dt / self.substeps,
+                                self.substeps)
         self.k += 1
         return ua
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from equivsys.sim import _arith
+
 __all__ = ["Sensor"]
 
 
@@ -76,7 +78,9 @@ class Sensor:
         ndarray, shape (r,)
             The error (without the random part).
         """
-        return self.bias + self.amplitude * np.sin(self.omega * t)
+        out = np.empty(self.r)
+        _arith.sensor_error(self.bias, self.amplitude, self.omega, float(t), out)
+        return out
 
     def measure(self, y_plant, t: float) -> np.ndarray:
         """The sensor reading of the plant output at time t.

@@ -59,7 +59,9 @@ class RunningRMS:
         e : array_like
             Error of one sample (its squares are summed over components).
         """
-        sq = float(np.sum(np.square(e)))
+        sq = 0.0  # explicit left-to-right sum: the compiled loop repeats it bit for bit
+        for v in np.asarray(e, dtype=float).ravel().tolist():
+            sq += v * v
         if self._buf is not None:
             i = self._count % self.window
             self._sum += sq - self._buf[i]

@@ -1,0 +1,81 @@
+"""Per-sample compensator arithmetic (eqs 6.6/6.7) as compiled primitives.
+
+:class:`~equivsys.design.compensator.Compensator` and the compiled closed loop
+(:mod:`equivsys.sim.compiled`) call these same functions, so both paths evaluate every sample
+operation by operation in the same order (explicit loops, no fast-math, no fused matrices) and
+agree to the last bit. The order, per row ``i``::
+
+    u[i]     = (sum_j F[i, j] y_com[j]) - (sum_j C[i, j] xh[j])               (6.7)
+    innov[l] = y[l] - sum_j H[l, j] xh[j]
+    xh'[i]   = ((sum_j Phi[i, j] xh[j]) + sum_j Gamma[i, j] u[j]) + sum_l K[i, l] innov[l]   (6.6)
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+__all__: list[str] = []
+
+
+@nb.njit(cache=True, nogil=True)
+def mat_vec(A, x, out):
+    """``out = A x`` with an explicit left-to-right sum per row."""
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+
+
+@nb.njit(cache=True, nogil=True)
+def comp_control(F, C, xh, y_com, u):
+    """``u = F y_com - C xh`` (6.7) into ``u``."""
+    for i in range(F.shape[0]):
+        a = 0.0
+        for j in range(F.shape[1]):
+            a += F[i, j] * y_com[j]
+        b = 0.0
+        for j in range(C.shape[1]):
+            b += C[i, j] * xh[j]
+        u[i] = a - b
+
+
+@nb.njit(cache=True, nogil=True)
+def comp_update(Phi, Gamma, H, K, xh, y, u, innov, xnew):
+    """``xnew = Phi xh + Gamma u + K (y - H xh)`` (6.6, +K); ``innov`` is scratch."""
+    n = Phi.shape[0]
+    for l in range(H.shape[0]):
+        acc = 0.0
+        for j in range(n):
+            acc += H[l, j] * xh[j]
+        innov[l] = y[l] - acc
+    for i in range(n):
+        a = 0.0
+        for j in range(n):
+            a += Phi[i, j] * xh[j]
+        b = 0.0
+        for j in range(Gamma.shape[1]):
+            b += Gamma[i, j] * u[j]
+        c = 0.0
+        for l in range(K.shape[1]):
+            c += K[i, l] * innov[l]
+        xnew[i] = (a + b) + c
+
+
+def control(F, C, xh, y_com) -> np.ndarray:
+    u = np.empty(F.shape[0])
+    comp_control(F, C, xh, y_com, u)
+    return u
+
+
+def update(Phi, Gamma, H, K, xh, y, u) -> np.ndarray:
+    xnew = np.empty(Phi.shape[0])
+    comp_update(Phi, Gamma, H, K, xh, y, u, np.empty(H.shape[0]), xnew)
+    return xnew
+
+
+def predict(H, xh) -> np.ndarray:
+    out = np.empty(H.shape[0])
+    mat_vec(H, xh, out)
+    return out

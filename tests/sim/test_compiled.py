@@ -1,0 +1,209 @@
+"""The compiled sampled-data loop (issue 8 item 3; spec 03 section 5.2) equals the per-sample
+Python loop bit for bit: records, figures of merit, events and final states, for every
+closed-loop scenario, with noise, faults, saturation and RK2, and when stopped at arbitrary
+samples."""
+
+import numpy as np
+import pytest
+
+from equivsys import AdaptiveController, StateSpace
+from equivsys.design import design_compensator
+from equivsys.models import discretize
+from equivsys.scenarios import load_scenario
+from equivsys.scenarios.closed_loop import build_plant_and_sensor, prepare_closed_loop
+from equivsys.scenarios.loader import builtin_scenarios
+from equivsys.sim import compiled
+from equivsys.sim.loop import Simulation
+from equivsys.sim.plants import Fault, Plant
+from equivsys.sim.sensors import Sensor
+
+FIELDS = ("t", "y", "y_plant", "y_com", "u", "y_model", "y_lms")
+CLOSED = [n for n in builtin_scenarios() if load_scenario(n).data.get("kind") == "closed-loop"]
+
+
+def assert_same_record(a, b, n=None):
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f)[:n], getattr(b, f)[:n], err_msg=f,
+                                      strict=True)
+    for k in a.merit:
+        np.testing.assert_array_equal(a.merit[k][:n], b.merit[k][:n], err_msg=k, strict=True)
+
+
+def _strip(events):
+    return [{k: v for k, v in e.items()} for e in events]
+
+
+def run_both(make, stops=None):
+    recs, sims = [], []
+    for flag in (False, True):
+        sim = make()
+        sim.compiled = flag
+        for s in stops or [None]:
+            sim.run(until=s)
+        recs.append(sim.record)
+        sims.append(sim)
+    return recs, sims
+
+
+@pytest.mark.parametrize("name", CLOSED)
+def test_scenario_compiled_equals_python(name):
+    sc = load_scenario(name)
+    seed = int(sc.data.get("seed", 0))
+    (a, b), (sa, sb) = run_both(lambda: prepare_closed_loop(sc, seed))
+    assert_same_record(a, b)
+    np.testing.assert_array_equal(sa.plant.x, sb.plant.x, strict=True)
+    ca, cb = sa.controller, sb.controller
+    if isinstance(ca, AdaptiveController):
+        assert _strip(ca.events) == _strip(cb.events)
+        assert ca.k == cb.k and ca.skipped == cb.skipped
+        np.testing.assert_array_equal(ca.compensator.xh, cb.compensator.xh, strict=True)
+        np.testing.assert_array_equal(ca._theta(), cb._theta(), strict=True)
+
+
+def test_compiled_path_is_taken_for_the_model_building_run():
+    sc = load_scenario("spacecraft-model-building")
+    sim = prepare_closed_loop(sc, 1)
+    assert compiled.supported(sim)
+    calls = []
+    orig = compiled.loop_chunk
+
+    def spy(*args):
+        out = orig(*args)
+        calls.append(out[0] - args[0])
+        return out
+
+    compiled.loop_chunk = spy
+    try:
+        sim.run()
+    finally:
+        compiled.loop_chunk = orig
+    # decisions every 1 s = 20 samples: the kernel runs the 19 samples between them
+    assert sum(calls) > 0.9 * sim.N
+    assert max(calls) == 19
+
+
+def _fixed_loop(N=600, *, method="zoh", faults=(), sensor=None, noise=0.0, u_lim=None):
+    A = np.array([[0.0, 1.0, 0.0], [-4.0, -0.4, 1.0], [0.0, 0.0, -2.0]])
+    B = np.array([[0.0], [0.5], [1.0]])
+    H = np.array([[1.0, 0.0, 0.0]])
+    ss = StateSpace(A, B, H)
+    d = discretize(ss, 0.05)
+    comp = design_compensator(d.A, d.B, d.H, 1e3, 30.0)
+    cmd = np.where((np.arange(N) // 100) % 2, 0.5, -0.5)[:, None]
+    exc = 0.01 * np.sin(0.3 * np.arange(N))[:, None]
+
+    def make():
+        rng = np.random.default_rng(3)
+        plant = Plant(ss, 0.05, method=method, substeps=4, faults=faults,
+                      process_noise_std=noise, rng=rng if noise else None,
+                      u_min=None if u_lim is None else -u_lim,
+                      u_max=None if u_lim is None else u_lim)
+        sen = None if sensor is None else sensor()
+        comp.reset()
+        from copy import deepcopy
+
+        return Simulation(plant, deepcopy(comp), cmd, sensor=sen, excitation=exc)
+
+    return make
+
+
+@pytest.mark.parametrize("case", ["zoh", "rk2", "noise+sensor", "faults+saturation",
+                                  "sensor-faults"])
+def test_fixed_compensator_loop_compiled_equals_python(case):
+    kw = {}
+    if case == "rk2":
+        kw = dict(method="rk2")
+    elif case == "noise+sensor":
+        kw = dict(noise=0.05, sensor=lambda: Sensor(1, bias=0.01, amplitude=0.02, omega=3.0,
+                                                   noise_std=0.01,
+                                                   rng=np.random.default_rng(9)))
+    elif case == "faults+saturation":
+        kw = dict(faults=[Fault(t=7.0, B_scale=0.5), Fault(t=12.3, u_max=0.4)], u_lim=2.0)
+    elif case == "sensor-faults":
+        kw = dict(sensor=lambda: Sensor(1, noise_std=0.01, rng=np.random.default_rng(4),
+                                        faults=[{"kind": "spike", "t0": 5.0, "t1": 5.2,
+                                                 "value": 3.0},
+                                                {"kind": "bias", "t0": 25.0, "value": 0.1}]))
+    (a, b), (sa, sb) = run_both(_fixed_loop(**kw))
+    assert_same_record(a, b)
+    np.testing.assert_array_equal(sa.controller.xh, sb.controller.xh, strict=True)
+    if sa.sensor is not None and sa.sensor._rng is not None:  # the streams end in one place
+        assert sa.sensor._rng.standard_normal() == sb.sensor._rng.standard_normal()
+
+
+def test_stops_at_any_sample_are_bit_identical():
+    """run(until=k) at arbitrary samples, compiled, equals one uninterrupted Python run."""
+    sc = load_scenario("spacecraft-model-building")
+    ref = prepare_closed_loop(sc, 1)
+    ref.compiled = False
+    ref.run()
+    rng = np.random.default_rng(0)
+    stops = sorted(set(rng.integers(1, ref.N, 25).tolist())) + [None]
+    sim = prepare_closed_loop(sc, 1)
+    for s in stops:
+        sim.run(until=s)
+    assert_same_record(ref.record, sim.record)
+    assert _strip(ref.controller.events) == _strip(sim.controller.events)
+
+
+def test_run_until_equals_step_by_step():
+    """AdaptiveController.run_until equals step() driven from a plain loop (issue 8 item 3)."""
+    sc = load_scenario("spacecraft-model-building")
+    seed = int(sc.data.get("seed", 0))
+    N = 1200
+    cmd = prepare_closed_loop(sc, seed).record.y_com[:N]
+    ctl = AdaptiveController.from_config(sc)
+    plant, sensor = build_plant_and_sensor(sc, seed)
+    U = np.empty((N, plant.m))
+    for k in range(N):
+        y = sensor.measure(plant.output(), plant.t) if sensor is not None else plant.output()
+        U[k] = plant.step(plant.saturate(ctl.step(y, cmd[k])))
+    ctl2 = AdaptiveController.from_config(sc)
+    plant2, sensor2 = build_plant_and_sensor(sc, seed)
+    ctl2.run_until(437, plant2, cmd, sensor=sensor2)
+    rec = ctl2.run_until(N, plant2, cmd, sensor=sensor2)
+    np.testing.assert_array_equal(rec.u, U, strict=True)
+    np.testing.assert_array_equal(plant2.x, plant.x, strict=True)
+    assert _strip(ctl.events) == _strip(ctl2.events)
+
+
+def test_run_until_rejects_a_bad_stop():
+    sc = load_scenario("spacecraft-model-building")
+    ctl = AdaptiveController.from_config(sc)
+    plant, sensor = build_plant_and_sensor(sc, 1)
+    with pytest.raises(ValueError, match="k_stop"):
+        ctl.run_until(50, plant, np.zeros((10, 1)), sensor=sensor)
+    assert ctl.k == 0
+
+
+def test_nonfinite_measurement_goes_to_the_python_path():
+    """A dropout (NaN readings) is skipped exactly as step() does, in both paths."""
+    sc = load_scenario("spacecraft-model-building")
+
+    def make():
+        sim = prepare_closed_loop(sc, 1)
+        sim.sensor.faults.append({"kind": "dropout", "t0": 30.0, "t1": 30.5})
+        return sim
+
+    (a, b), (sa, sb) = run_both(make)
+    assert_same_record(a, b)
+    assert sa.controller.skipped == sb.controller.skipped > 0
+
+
+def test_diverging_identifier_restart_inside_the_kernel():
+    """Non-finite parameters restart the filter in the kernel as in step() (event recorded)."""
+    sc = load_scenario("spacecraft-model-building")
+
+    def make():
+        sim = prepare_closed_loop(sc, 1)
+        f = sim.controller.identifier
+        f._mua[:] = 1e150  # blows up to inf within a few samples
+        f._mub[:] = 1e150
+        sim.controller._ident0 = f.state_dict()
+        return sim
+
+    (a, b), (sa, sb) = run_both(make, stops=[300])
+    assert_same_record(a, b, 300)
+    ev = [e for e in sa.controller.events if e["kind"] == "reinit-identifier"]
+    assert ev and _strip(ev) == _strip([e for e in sb.controller.events
+                                        if e["kind"] == "reinit-identifier"])
