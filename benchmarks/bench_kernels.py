@@ -213,10 +213,16 @@ def jit_first_call() -> dict:
 
 
 def _write_json(data: dict) -> None:
+    """Write ``data`` into results.json, keeping sections other benchmarks put there."""
     path = HERE / "results.json"
+    try:
+        merged = json.loads(path.read_text())
+    except (OSError, ValueError):
+        merged = {}
+    merged.update(data)
     fd, tmp = tempfile.mkstemp(dir=HERE, suffix=".tmp")
     with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
+        json.dump(merged, fh, indent=2)
     os.replace(tmp, path)
 
 

@@ -8,8 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from equivsys import ArmaModel
-from equivsys.design.doubling import residual, sda, solve_dare_fast
+from equivsys.design._fastdesign import _solve
+from equivsys.design.doubling import dare, residual, schur_stable, sda, solve_dare_fast
 from equivsys.design.fast import redesign
+from equivsys.realize import realize
 
 
 def rel(a, b):
@@ -33,6 +35,58 @@ def test_doubling_matches_scipy(n, m, seed, rho):
     X, it = sda(A, B, Q, R)
     assert it > 0
     assert rel(X, ref) <= 1e-10
+    X2, it2, steps, res = dare(A, B, Q, R)  # doubling + Newton refinement
+    assert it2 > 0 and res <= 1e-12
+    assert rel(X2, ref) <= 1e-10
+
+
+def test_newton_refinement_rescues_the_order_20_canonical_form():
+    """Doubling alone loses accuracy on the n = 20 observer canonical form (the benchmark's
+    model); the Newton steps bring the residual to scipy's level."""
+    rng = np.random.default_rng(0)
+    for n in (2, 6, 12, 20):
+        poles = rng.uniform(0.3, 0.9, n) * rng.choice([-1, 1], n)
+        mdl = ArmaModel(-np.poly(poles)[1:], 0.1 * rng.standard_normal((n, 2, 2)))
+    rz = realize(mdl)
+    for A, B, Q, R in ((rz.A.T, rz.H.T, 1e3 * np.eye(n), np.eye(2)),
+                       (rz.A, rz.B, 10.0 * rz.H.T @ rz.H, np.eye(2))):
+        ref = scipy.linalg.solve_discrete_are(A, B, Q, R)
+        X0, _ = sda(A, B, Q, R)
+        X, it, steps, res = dare(A, B, Q, R)
+        assert residual(A, B, Q, R, X0) > 1e-8  # doubling alone
+        assert steps >= 1 and res == pytest.approx(residual(A, B, Q, R, X), rel=0.5)
+        assert res <= max(10 * residual(A, B, Q, R, ref), 1e-12)
+        assert rel(X, ref) <= 1e-7
+        X1, _, s1, _ = dare(A, B, Q, R, max_newton=0)
+        assert s1 == 0 and np.array_equal(X1, X0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 8), seed=st.integers(0, 2**31 - 1), rad=st.floats(0.05, 1.5))
+def test_schur_stable_agrees_with_eigenvalues(n, seed, rad):
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    A *= rad / max(np.max(np.abs(np.linalg.eigvals(A))), 1e-12)
+    rho = np.max(np.abs(np.linalg.eigvals(A)))
+    if abs(rho - 1.0) < 1e-6:
+        return
+    assert bool(schur_stable(A)) == (rho < 1.0)
+
+
+def test_schur_stable_non_normal_and_boundary():
+    assert schur_stable(np.array([[0.99, 1e4], [0.0, 0.99]]))  # large transient growth
+    assert not schur_stable(np.array([[1.0, 1.0], [0.0, 0.5]]))
+    assert not schur_stable(np.array([[np.nan]]))
+
+
+@pytest.mark.parametrize("n", [1, 3, 8, 20])
+def test_small_solve_matches_lapack(n):
+    rng = np.random.default_rng(n)
+    A = rng.standard_normal((n, n))
+    B = rng.standard_normal((n, 2 * n))
+    np.testing.assert_allclose(_solve(A, B), np.linalg.solve(A, B), rtol=1e-9, atol=1e-12)
+    P = np.eye(n)[::-1].copy()  # zero leading pivot: needs the row exchange
+    np.testing.assert_allclose(_solve(P, B), P.T @ B, rtol=0, atol=0)
 
 
 def test_fallback_to_scipy_when_doubling_does_not_converge():

@@ -12,35 +12,24 @@ Lin and Wang (2004)::
 compiled with numba, so that a redesign does not pay scipy's Python overhead. It is an
 alternative, not the default: :func:`solve_dare_fast` checks the relative residual and falls
 back to ``scipy.linalg.solve_discrete_are`` (the reference it is tested against to 1e-10).
+
+:func:`dare` adds Newton refinement in correction form: with the gain ``G`` of the current ``X``
+and ``A_c = A - B G``, the DARE residual ``Res(X)`` gives the Newton step ``D`` from the Stein
+equation ``D = A_c' D A_c + Res(X)`` (solved by Smith's squaring iteration, ``log2`` steps),
+``X <- X + D``. Doubling alone loses accuracy when its iterates grow large (the observer
+canonical form of order > ~10: relative residual 1e-7..1e-5 at n = 20); one or two refinement
+steps bring the residual back to the level of ``solve_discrete_are``.
 """
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 import scipy.linalg
 
-__all__ = ["sda", "solve_dare_fast"]
+# the compiled kernels live in one module so that numba's on-disk cache is invalidated together
+from equivsys.design._fastdesign import _dare, _sda, schur_stable
 
-
-@nb.njit(cache=True)
-def _sda(A, G, H, tol, maxit):
-    n = A.shape[0]
-    eye = np.eye(n)
-    Ak, Gk, Hk = A.copy(), G.copy(), H.copy()
-    for it in range(maxit):
-        W = eye + Gk @ Hk
-        WA = np.linalg.solve(W, Ak)          # W^-1 A_k
-        WG = np.linalg.solve(W, Gk)          # W^-1 G_k
-        Hn = Hk + Ak.T @ Hk @ WA
-        Gn = Gk + Ak @ WG @ Ak.T
-        An = Ak @ WA
-        diff = np.max(np.abs(Hn - Hk))
-        scale = max(1.0, np.max(np.abs(Hn)))
-        Ak, Gk, Hk = An, 0.5 * (Gn + Gn.T), 0.5 * (Hn + Hn.T)
-        if diff <= tol * scale:
-            return Hk, it + 1
-    return Hk, -1
+__all__ = ["sda", "dare", "residual", "schur_stable", "solve_dare_fast"]
 
 
 def sda(A, B, Q, R, tol: float = 1e-14, maxit: int = 60):
@@ -83,6 +72,53 @@ def sda(A, B, Q, R, tol: float = 1e-14, maxit: int = 60):
     return _sda(A, np.ascontiguousarray(G), Q, float(tol), int(maxit))
 
 
+def dare(A, B, Q, R, *, tol: float = 1e-14, maxit: int = 60, res_target: float = 1e-13,
+         max_newton: int = 3):
+    """Stabilizing DARE solution by doubling with Newton refinement (module docstring).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Dynamics (``Phi`` for the regulator, ``Phi'`` for the filter).
+    B : array_like, shape (n, m)
+        Input matrix.
+    Q : array_like, shape (n, n)
+        State weight (symmetric, positive semi-definite).
+    R : array_like, shape (m, m)
+        Input weight (symmetric positive definite).
+    tol : float
+        Stopping tolerance of the doubling iteration (see :func:`sda`).
+    maxit : int
+        Doubling iteration limit.
+    res_target : float
+        Relative residual (:func:`residual`) below which no Newton step is taken.
+    max_newton : int
+        Largest number of Newton refinement steps (0: doubling only).
+
+    Returns
+    -------
+    X : ndarray, shape (n, n)
+        The solution.
+    iterations : int
+        Doubling iterations (-1: the doubling did not converge).
+    newton_steps : int
+        Refinement steps taken.
+    rel_residual : float
+        Relative residual of ``X``.
+
+    Examples
+    --------
+    >>> X, it, steps, res = dare([[0.9]], [[1.0]], [[1.0]], [[1.0]])
+    >>> bool(abs(X[0, 0] - scipy.linalg.solve_discrete_are([[0.9]], [[1.0]], [[1.0]],
+    ...                                                    [[1.0]])[0, 0]) < 1e-12), res < 1e-13
+    (True, True)
+    """
+    A, B, Q, R = (np.ascontiguousarray(a, dtype=float) for a in (A, B, Q, R))
+    X, _, it, steps, res = _dare(A, B, Q, R, float(tol), int(maxit), float(res_target),
+                                 int(max_newton))
+    return X, it, steps, float(res)
+
+
 def residual(A, B, Q, R, X) -> float:
     """Relative residual of a DARE solution (Frobenius norms).
 
@@ -97,6 +133,11 @@ def residual(A, B, Q, R, X) -> float:
     -------
     float
         ``|A'XA - A'XB (R + B'XB)^-1 B'XA + Q - X| / max(1, |X|)``.
+
+    Examples
+    --------
+    >>> residual([[0.5]], [[1.0]], [[1.0]], [[1.0]], [[1.0]])
+    0.125
     """
     A, B, Q, R, X = (np.asarray(a, dtype=float) for a in (A, B, Q, R, X))
     BX = B.T @ X
@@ -105,7 +146,7 @@ def residual(A, B, Q, R, X) -> float:
 
 
 def solve_dare_fast(A, B, Q, R, rtol: float = 1e-9):
-    """DARE by doubling, checked, with ``scipy.linalg.solve_discrete_are`` as the fallback.
+    """DARE by refined doubling (:func:`dare`), checked, with ``solve_discrete_are`` as fallback.
 
     Parameters
     ----------
@@ -127,7 +168,7 @@ def solve_dare_fast(A, B, Q, R, rtol: float = 1e-9):
     >>> solver
     'doubling'
     """
-    X, it = sda(A, B, Q, R)
-    if it > 0 and np.all(np.isfinite(X)) and residual(A, B, Q, R, X) <= rtol:
+    X, it, _, res = dare(A, B, Q, R)
+    if it > 0 and np.all(np.isfinite(X)) and res <= rtol:
         return X, "doubling"
     return scipy.linalg.solve_discrete_are(A, B, Q, R), "scipy"

@@ -125,11 +125,17 @@ def redesign(model, rho_filter: float, rho_regulator: float, *, method="partitio
     realize_options : dict, optional
         Extra options for :func:`equivsys.realize.realize`.
     solver : {"scipy", "doubling"}
-        ``"scipy"`` (default): :func:`design_compensator`, identical results. ``"doubling"``:
-        the lean path -- both Riccati equations by structure-preserving doubling
-        (:mod:`equivsys.design.doubling`, checked against its residual), the gains of eqs 5.7,
-        5.13 and 5.30 directly, without the stabilizability/detectability diagnostics; any
-        failure falls back to the ``"scipy"`` path. Results agree with it to about 1e-10.
+        ``"scipy"`` (default): :func:`equivsys.realize.realize` and :func:`design_compensator`,
+        identical results. ``"doubling"``: the lean compiled path of
+        :mod:`equivsys.design._fastdesign` -- the partitioned-linear realization and both
+        Riccati equations (structure-preserving doubling with Newton refinement,
+        :func:`equivsys.design.doubling.dare`) in two numba kernels, the gains of eqs 5.7,
+        5.13 and 5.30 directly, without the stabilizability/detectability diagnostics but with
+        every result verified (Riccati residuals, closed-loop stability, set-point matrix);
+        any failure falls back to the ``"scipy"`` path (which then raises the documented
+        errors). Results agree with the ``"scipy"`` path to rounding: about 1e-14 relative for
+        n <= 6, and to the Riccati residual of scipy's own solution for ill-conditioned
+        canonical forms (n = 20: residuals ~1e-11, gains within ~1e-8).
     **design_options
         Keyword options of :func:`design_compensator` (``Q``, ``Qu``, ``noise_states``, ...);
         the doubling path handles ``Q`` and ``Qu`` and defers the others to the scipy path.
@@ -147,67 +153,58 @@ def redesign(model, rho_filter: float, rho_regulator: float, *, method="partitio
     ((1, 2), (2, 1))
     >>> _, fast = redesign(ArmaModel([1.2, -0.35], [[[1.0]], [[0.5]]]), 1e3, 10.0,
     ...                    solver="doubling")
-    >>> bool(np.allclose(fast.C, comp.C, rtol=1e-9))
-    True
+    >>> fast.info["regulator_solver"], bool(np.allclose(fast.C, comp.C, rtol=1e-9))
+    ('doubling', True)
     """
     from equivsys.design.synthesis import design_compensator
     from equivsys.realize import realize
 
     if solver not in ("scipy", "doubling"):
         raise ValueError(f"solver: expected 'scipy' or 'doubling', got {solver!r}")
+    realize_options = realize_options or {}
     with single_thread_blas():
-        rz = realize(model, method=method, **(realize_options or {}))
         if solver == "doubling" and set(design_options) <= {"Q", "Qu"}:
+            rz = _lean_realization(model, method, realize_options)
+            if rz is None:
+                rz = realize(model, method=method, **realize_options)
             comp = _lean_design(rz.A, rz.B, rz.H, rho_filter, rho_regulator,
                                 design_options.get("Q"), design_options.get("Qu"))
             if comp is not None:
                 return rz, comp
+        else:
+            rz = realize(model, method=method, **realize_options)
         comp = design_compensator(rz.A, rz.B, rz.H, rho_filter, rho_regulator, **design_options)
     return rz, comp
 
 
-def _lean_design(Phi, Gamma, H, rho_f, rho_c, Q, Qu):
-    """K (eq 5.7), C (eq 5.13), F (eq 5.30) with doubling Riccati solutions; None on failure."""
-    from equivsys.design.compensator import Compensator
-    from equivsys.design.doubling import residual, sda
-    from equivsys.design.setpoint import setpoint_gain
+def _lean_realization(model, method, options):
+    """:func:`equivsys.realize.realize` (partitioned linear) by the compiled kernel, or None."""
+    from equivsys.design._fastdesign import lean_realize
+    from equivsys.models import ArmaModel
+    from equivsys.realize import Realization
 
-    Phi, Gamma, H = (np.asarray(a, dtype=float) for a in (Phi, Gamma, H))
-    n, m, r = Phi.shape[0], Gamma.shape[1], H.shape[0]
-    Qu_m = np.eye(m) if Qu is None else (np.eye(m) * float(Qu) if np.ndim(Qu) == 0
-                                         else np.asarray(Qu, dtype=float))
-    Qx = rho_c * H.T @ H if Q is None else np.asarray(Q, dtype=float)
-    Qw, Rv = rho_f * np.eye(n), np.eye(r)
-    P, it_p = sda(Phi.T, H.T, Qw, Rv)
-    S, it_s = sda(Phi, Gamma, Qx, Qu_m)
-    if it_p < 0 or it_s < 0 or not (np.all(np.isfinite(P)) and np.all(np.isfinite(S))):
+    if (method != "partitioned-linear" or not isinstance(model, ArmaModel)
+            or not set(options) <= {"normalization", "cond_limit"}):
         return None
-    if residual(Phi.T, H.T, Qw, Rv, P) > 1e-9 or residual(Phi, Gamma, Qx, Qu_m, S) > 1e-9:
+    sol = lean_realize(model.a, model.M, **options)
+    if sol is None:
         return None
-    K = Phi @ P @ H.T @ np.linalg.inv(Rv + H @ P @ H.T)
-    C = np.linalg.solve(Qu_m + Gamma.T @ S @ Gamma, Gamma.T @ S @ Phi)
-    if (np.max(np.abs(np.linalg.eigvals(Phi - K @ H))) >= 1.0
-            or np.max(np.abs(np.linalg.eigvals(Phi - Gamma @ C))) >= 1.0):
+    r, m = sol.H.shape[0], sol.B.shape[1]
+    return Realization(A=sol.A, B=sol.B, H=sol.H, L=np.zeros((r, m)), residual=sol.residual,
+                       function_calls=1, method=method, fixed=sol.fixed, cond=sol.cond,
+                       M_fit=sol.M_fit, message="direct solution", domain=model.domain,
+                       dt=model.dt)
+
+
+def _lean_design(Phi, Gamma, H, rho_f, rho_c, Q, Qu):
+    """K (eq 5.7), C (eq 5.13), F (eq 5.30) by the compiled kernel; None on any failure."""
+    from equivsys.design._fastdesign import lean_design
+    from equivsys.design.compensator import Compensator
+
+    d = lean_design(Phi, Gamma, H, rho_f, rho_c, Q, Qu)
+    if d is None:
         return None
-    if r == m:  # eqs 5.22-5.30 inline: [[Phi - I, Gamma], [H, 0]]^-1 -> F1, F2
-        M = np.zeros((n + m, n + m))
-        M[:n, :n] = Phi - np.eye(n)
-        M[:n, n:] = Gamma
-        M[n:, :n] = H
-        rhs = np.zeros((n + m, r))
-        rhs[n:] = np.eye(r)
-        try:
-            Z = np.linalg.solve(M, rhs)
-        except np.linalg.LinAlgError:
-            return None
-        if not np.all(np.isfinite(Z)) or np.linalg.cond(M) > 1e12:
-            return None
-        F = C @ Z[:n] + Z[n:]
-    else:
-        try:
-            F = setpoint_gain(Phi, Gamma, H, C)
-        except ValueError:
-            return None
-    info = dict(rho_filter=rho_f, rho_regulator=rho_c, Q=Q, Qu=Qu, P=P, S=S, setpoint="pinv",
-                filter_solver="doubling", regulator_solver="doubling")
-    return Compensator(Phi, Gamma, H, K, C, F, info=info)
+    info = dict(rho_filter=float(rho_f), rho_regulator=float(rho_c), Q=Q, Qu=Qu, P=d.P, S=d.S,
+                setpoint="pinv", filter_solver="doubling", regulator_solver="doubling",
+                iterations=d.iterations, residuals=d.residuals)
+    return Compensator(Phi, Gamma, H, d.K, d.C, d.F, info=info)
