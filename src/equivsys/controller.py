@@ -503,6 +503,10 @@ class AdaptiveController:
             else:
                 full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
             issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
+            # a blown-up alpha_1 (e.g. stale stores after a sensor dropout) gives a real pair
+            # z, 1/z with |z| >> 1 that the negative-real test does not see
+            issues += [f"unstable incremental pole |z| = {abs(z):.4g}"
+                       for z in np.roots(np.r_[1.0, -a_inc]) if abs(z) > 1.01]
             self._check_issues(issues)
             # the known part's numerator is known too: hold it (free split: split_increment)
             M_mode = split_with_known(full, a_known, known_numerator(self.model), a_inc)

@@ -61,18 +61,18 @@ def _mimo_summary(result):
 def test_vi_b_mimo_imlms_built_pinned(runs):
     """Spec 03 section 3.5 (thesis: exact .038 < IMLMS-built .051, both below SISO): exact <
     IMLMS holds; "below the SISO values" is not reached. Compared as Table 6.1's IMLMS-3 column
-    (benchmarks/calibrate_mimo.py, docs/chapter6.md): per-output sigma_c over 100-150 .288
-    against SISO IMLMS-3 .151 and exact-3 .147; modes .927 and 2.370 rad/unit with the SISO step
-    sizes (thesis 1.04, 2.52)."""
+    (benchmarks/calibrate_mimo.py, docs/chapter6.md): per-output sigma_c over 100-150 .265
+    against SISO IMLMS-3 .151 and exact-3 .147; modes 1.036 and 2.533 rad/unit with the
+    calibrated stage step sizes (thesis 1.04, 2.52)."""
     res = run_scenario(load_scenario("spacecraft-mimo"))
     imlms = res.metrics
     exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     freqs, s = _mimo_summary(res)
     assert imlms["closed_loop_stable"]
     assert exact["sigma_c_per_output"] < s[2]
-    assert freqs == pytest.approx([0.927, 2.370], abs=0.005)  # thesis 1.04, 2.52
-    assert s[2] == pytest.approx(0.288, abs=0.01)  # thesis .051 (SISO IMLMS-3 here .151)
-    assert imlms["sigma_c_per_output"] == pytest.approx(0.257, abs=0.01)  # whole run, 0-150
+    assert freqs == pytest.approx([1.036, 2.533], abs=0.005)  # thesis 1.04, 2.52
+    assert s[2] == pytest.approx(0.265, abs=0.01)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert imlms["sigma_c_per_output"] == pytest.approx(0.241, abs=0.01)  # whole run, 0-150
 
 
 def test_vi_b_mimo_imlms_inputs_collinear():
