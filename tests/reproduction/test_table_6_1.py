@@ -6,7 +6,9 @@ every exact and IMLMS loop stable, the rigid-only design biased, the IMLMS mode 
 within 5 % of 1.0 and 2.52 with real parts in [-.02, 0] (alpha_2 is frozen at -1, so the
 identified roots lie on the imaginary axis), the ordering of the exact and IMLMS columns
 (exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < exact-1), the 4th-order LMS fit's spurious
-negative-real z root. Pinned: the values reached (docs/chapter6.md explains the gaps).
+negative-real z root, both plain-LMS loops stable and the 6th-order LMS column visibly worse
+than IMLMS-3 (spec 03 section 3.4). Pinned: the values reached (docs/chapter6.md explains the
+gaps; the LMS settings come from benchmarks/calibrate_lms_columns.py).
 """
 
 import numpy as np
@@ -65,6 +67,18 @@ def test_lms_order_4_shows_negative_real_z_root(vals):
     assert any(abs(abs(r.imag) - np.pi / 0.05) < 1e-6 for r in vals["LMS-2"]["roots"])
 
 
+def test_lms_loops_stable(vals):
+    # Table 6.1 LMS columns: stable loops (the LMS itself has not converged at t = 50)
+    for k in ("LMS-2", "LMS-3"):
+        assert vals[k]["stable"], k
+        assert vals[k]["max_abs_z"] < 1.0
+
+
+def test_lms_order_6_worse_than_imlms(vals):
+    # Table 6.1: the whole-model 6th-order LMS column is visibly worse than IMLMS-3
+    assert vals["LMS-3"]["sigma_c"] > vals["IMLMS-3"]["sigma_c"] + 0.05
+
+
 def test_pinned_values(vals):
     s = {k: v["sigma_c"] for k, v in vals.items()}
     assert s["exact-1"] == pytest.approx(0.184, abs=0.002)  # thesis .182: within .03
@@ -72,3 +86,5 @@ def test_pinned_values(vals):
     assert s["exact-3"] == pytest.approx(0.147, abs=0.002)  # thesis .083: missed
     assert s["IMLMS-2"] == pytest.approx(0.159, abs=0.002)  # thesis .131: within .03
     assert s["IMLMS-3"] == pytest.approx(0.151, abs=0.002)  # thesis .101: missed
+    assert s["LMS-2"] == pytest.approx(0.246, abs=0.002)  # thesis .169: missed (fragile setting)
+    assert s["LMS-3"] == pytest.approx(0.388, abs=0.002)  # thesis .157: missed
