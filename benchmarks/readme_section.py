@@ -51,6 +51,27 @@ def section(data: dict) -> str:
     L += ["", "`doubling` is `redesign(..., solver=\"doubling\")`: both Riccati equations by "
           "structure-preserving doubling (`equivsys.design.doubling`, cross-checked against "
           "scipy to 1e-10), the scipy path as its fallback."]
+    cl = data.get("closed_loop")
+    if cl:
+        L += ["", "Closed loop (`equivsys.sim.compiled`, issue 8 item 3): the samples between "
+              "supervisor decisions run in one compiled kernel, bit-identical to the per-sample "
+              "path (`Simulation(compiled=False)`; tests/sim/test_compiled.py). ns per sample, "
+              "10^6-sample runs:", "",
+              "| fixed compensator | compiled | per-sample Python | numpy augmented recursion |",
+              "|---|---|---|---|"]
+        for f in cl["fixed"]:
+            L.append(f"| n = {f['n']} | {f['compiled_ns']:.0f} | {f['python_ns']:.0f} | "
+                     f"{f['numpy_ns']:.0f} |")
+        a = cl["adaptive"]
+        L += ["", f"Adaptive `{a['scenario']}` configuration, decisions every "
+              f"{a['decision_interval_s']:g} s, {a['samples']:.0e} samples: "
+              f"{a['compiled_per_s']:.3g} samples/s compiled, {a['python_per_s']:.3g} "
+              "per-sample; the decision samples still run in Python and dominate."]
+        if cl.get("scenarios"):
+            L += ["", "| scenario | samples | samples/s | run s |", "|---|---|---|---|"]
+            for sc in cl["scenarios"]:
+                L.append(f"| {sc['scenario']} | {sc['samples']} | {sc['samples_per_s']:.0f} | "
+                         f"{sc['run_s']:.3f} |")
     j = data["jit"]
     L += ["", f"JIT: first call in a fresh process {j['cold_s']:.2f} s cold, "
           f"{j['cached_s']:.2f} s with the on-disk kernel cache."]
