@@ -48,9 +48,11 @@ def section(data: dict) -> str:
         q = v.get("doubling", {"p50": float("nan"), "p99": float("nan")})
         L.append(f"| {n} | {s['p50']:.3f} | {s['p99']:.3f} | {d['p50']:.3f} | {d['p99']:.3f} "
                  f"| {q['p50']:.3f} | {q['p99']:.3f} |")
-    L += ["", "`doubling` is `redesign(..., solver=\"doubling\")`: both Riccati equations by "
-          "structure-preserving doubling (`equivsys.design.doubling`, cross-checked against "
-          "scipy to 1e-10), the scipy path as its fallback."]
+    L += ["", "`doubling` is `redesign(..., solver=\"doubling\")`: the partitioned-linear "
+          "realization and K, C, F in compiled kernels (`equivsys.design._fastdesign`), both "
+          "Riccati equations by structure-preserving doubling with Newton refinement "
+          "(`equivsys.design.doubling`, cross-checked against scipy to 1e-10), every result "
+          "verified, and the scipy path as its fallback."]
     cl = data.get("closed_loop")
     if cl:
         L += ["", "Closed loop (`equivsys.sim.compiled`, issue 8 item 3): the samples between "
