@@ -18,7 +18,7 @@ import numpy as np
 __all__: list[str] = []
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def mat_vec(A, x, out):
     """``out = A x`` with an explicit left-to-right sum per row."""
     for i in range(A.shape[0]):
@@ -28,7 +28,7 @@ def mat_vec(A, x, out):
         out[i] = acc
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def comp_control(F, C, xh, y_com, u):
     """``u = F y_com - C xh`` (6.7) into ``u``."""
     for i in range(F.shape[0]):
@@ -41,7 +41,7 @@ def comp_control(F, C, xh, y_com, u):
         u[i] = a - b
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def comp_update(Phi, Gamma, H, K, xh, y, u, innov, xnew):
     """``xnew = Phi xh + Gamma u + K (y - H xh)`` (6.6, +K); ``innov`` is scratch."""
     n = Phi.shape[0]

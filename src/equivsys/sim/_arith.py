@@ -16,7 +16,7 @@ import numpy as np
 __all__: list[str] = []
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def zoh_step(Phi, Gam, x, drive, xnew):
     """``xnew = Phi x + Gam drive`` (exact discretization of the held input)."""
     for i in range(Phi.shape[0]):
@@ -29,7 +29,7 @@ def zoh_step(Phi, Gam, x, drive, xnew):
         xnew[i] = a + b
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def rk2_step(A, B, x, drive, h, substeps, xnew):
     """Heun's method, ``substeps`` steps of ``h``: ``x += (h/2) (k1 + k2)``."""
     n = A.shape[0]
@@ -61,7 +61,7 @@ def rk2_step(A, B, x, drive, h, substeps, xnew):
             xnew[i] = xnew[i] + c * (k1[i] + k2[i])
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def sensor_error(bias, amplitude, omega, t, out):
     """``out = bias + amplitude sin(omega t)`` (libm sine, as :func:`math.sin`)."""
     s = math.sin(omega * t)
