@@ -137,12 +137,17 @@ def compiled_loop() -> tuple[dict, list[str]]:
         ta = _augmented_ns(n, 50_000)
         out["fixed"].append(dict(n=n, compiled_ns=tc, python_ns=tp, numpy_ns=ta))
         lines.append(f"{'n = ' + str(n):18s} {tc:8.0f}ns {tp:8.0f}ns {ta:8.0f}ns {tp / tc:8.0f}")
+    import os
+
     rc = _adaptive_rate(1_000_000, True)
     rp = _adaptive_rate(20_000, False)
+    load = os.getloadavg()[0]
     out["adaptive"] = dict(scenario="spacecraft-model-building", decision_interval_s=1.0,
-                           samples=1_000_000, compiled_per_s=rc, python_per_s=rp)
-    lines.append(f"adaptive spacecraft (decisions every 1 s): compiled {rc:.3g} samples/s, "
-                 f"python {rp:.3g} samples/s ({rc / rp:.0f}x); chunk {_c.CHUNK}")
+                           samples=1_000_000, compiled_per_s=rc, python_per_s=rp,
+                           load_average=load)
+    lines.append(f"adaptive spacecraft (decisions every 1 s, quiet ones gated in the kernel): "
+                 f"compiled {rc:.3g} samples/s, python {rp:.3g} samples/s ({rc / rp:.0f}x); "
+                 f"chunk {_c.CHUNK}; load average {load:.2f}")
     return out, lines
 
 

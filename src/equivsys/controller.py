@@ -435,14 +435,19 @@ class AdaptiveController:
         ev.update({k: v for k, v in getattr(self, "_last_info", {}).items()})
         self.events.append(ev)
 
-    def _b11(self) -> float:
+    def _b11(self, beta=None) -> float:
+        """b_11 of the continuous input matrix of the model with the identified numerator.
+
+        ``beta``: the numerator (default: the identifier's current one; the compiled loop
+        passes the one of a past decision tick).
+        """
         from equivsys.supervise.assembly import continuous_input_matrix
 
         A_c = self.design.get("A_continuous")
         if A_c is None:
             return float("nan")
         Phi, _, H = self.model.assemble()
-        G = gamma_from_numerator(Phi, H, self.identifier.beta)
+        G = gamma_from_numerator(Phi, H, self.identifier.beta if beta is None else beta)
         return float(continuous_input_matrix(A_c, G, self.dt)[0, 0])
 
     def _design(self, Phi, Gamma, H, noise=None, rho=None, Q=None,

@@ -72,14 +72,119 @@ def test_compiled_path_is_taken_for_the_model_building_run():
         calls.append(out[0] - args[0])
         return out
 
+    ctl = sim.controller
+    decided = []
+    orig_decide = ctl._decide
+    ctl._decide = lambda t: (decided.append(t), orig_decide(t))[1]
     compiled.loop_chunk = spy
     try:
         sim.run()
     finally:
         compiled.loop_chunk = orig
-    # decisions every 1 s = 20 samples: the kernel runs the 19 samples between them
-    assert sum(calls) > 0.9 * sim.N
-    assert max(calls) == 19
+    # decisions every 1 s = 20 samples: the kernel runs through the quiet ones (the 1 %
+    # slices of Simulation.run are 30 samples) and Python decides only where an action fires
+    assert sum(calls) == sim.N
+    assert max(calls) == 30
+    assert len(decided) == len(ctl.events) > 0
+    assert len(ctl.trace["t"]) == sim.N // 20
+
+
+def assert_same_supervisor(ca, cb):
+    """Events, decision-tick trace, monitors and timers of two controllers agree bit for bit."""
+    assert _strip(ca.events) == _strip(cb.events)
+    assert ca.trace.keys() == cb.trace.keys()
+    for key in ca.trace:
+        a, b = list(ca.trace[key]), list(cb.trace[key])
+        assert len(a) == len(b), key
+        if key == "theta":
+            for x, y in zip(a, b, strict=True):
+                np.testing.assert_array_equal(x, y, strict=True)
+        else:
+            np.testing.assert_array_equal(np.array(a, dtype=float), np.array(b, dtype=float),
+                                          err_msg=key, strict=True)
+            assert [type(v) for v in a] == [type(v) for v in b], key
+    assert len(ca._conv._buf) == len(cb._conv._buf)
+    for x, y in zip(ca._conv._buf, cb._conv._buf, strict=True):
+        np.testing.assert_array_equal(x, y, strict=True)
+    assert ca._div._above == cb._div._above
+    assert (ca._t_mod, ca.changes, ca._modes_added, ca._armed, ca.k) == (
+        cb._t_mod, cb.changes, cb._modes_added, cb._armed, cb.k)
+    assert ca._sigma_i_prev == cb._sigma_i_prev or (ca._sigma_i_prev != ca._sigma_i_prev
+                                                    and cb._sigma_i_prev != cb._sigma_i_prev)
+    np.testing.assert_array_equal(ca._theta(), cb._theta(), strict=True)
+    np.testing.assert_array_equal(ca.compensator.xh, cb.compensator.xh, strict=True)
+    for k, v in ca.identifier.state_dict().items():
+        np.testing.assert_array_equal(v, cb.identifier.state_dict()[k], strict=True)
+
+
+ADAPTIVE = [n for n in CLOSED if load_scenario(n).data.get("supervisor", {}).get("logic")]
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_supervisor_bookkeeping_compiled_equals_python(name):
+    """The gated decision instants leave the same trace, monitors and timers as step()."""
+    sc = load_scenario(name)
+    seed = int(sc.data.get("seed", 0))
+    (a, b), (sa, sb) = run_both(lambda: prepare_closed_loop(sc, seed))
+    assert_same_record(a, b)
+    assert_same_supervisor(sa.controller, sb.controller)
+
+
+def _variant(name, duration=None, **supervisor):
+    import copy
+
+    from equivsys.scenarios.loader import validate
+
+    data = copy.deepcopy(load_scenario(name).data)
+    data.setdefault("supervisor", {}).update(supervisor)
+    if duration is not None:
+        data["sampling"]["duration_s"] = duration
+        data.pop("merit", None)
+    return validate(data, f"test:{name}-variant")
+
+
+GATE_VARIANTS = {
+    # the rate-of-change convergence test decides (restructure and model building)
+    "restructure-convergence": ("helicopter-failure",
+                                dict(use_convergence=True, convergence_tol=0.05,
+                                     convergence_window_s=5.0, sigma_lms_conv=1e9)),
+    "model-building-convergence": ("spacecraft-model-building",
+                                   dict(use_convergence=True, convergence_tol=0.2,
+                                        convergence_window_s=3.0)),
+    # the divergence timer runs, fires and restarts the identifier
+    "divergence": ("spacecraft-lms-2", dict(sigma_lms_div=1e-3, t_div_s=3.0)),
+    # regulator-only redesigns, re-waits and the change limit
+    "redesign-rewait": ("spacecraft-model-building",
+                        dict(sigma_i_max=1e9, rewait_s=7.0, max_changes=3, g_rho=1.5)),
+    # decisions at every sample, and a late start
+    "every-sample": ("spacecraft-model-building",
+                     dict(decision_interval_s=0.0, start_s=20.0, wait_s=30.0)),
+    "batch-ls-gamma": ("helicopter-failure-batch-ls", dict(decision_interval_s=0.5)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(GATE_VARIANTS))
+def test_gate_variants_compiled_equal_python(case):
+    """Every branch of the in-kernel gate: same records, events, trace and monitors."""
+    name, sup = GATE_VARIANTS[case]
+    sc = _variant(name, **sup)
+    seed = int(sc.data.get("seed", 0))
+    rng = np.random.default_rng(len(case))
+    N = prepare_closed_loop(sc, seed).N
+    stops = sorted(set(rng.integers(1, N, 5).tolist())) + [None]
+    (a, b), (sa, sb) = run_both(lambda: prepare_closed_loop(sc, seed), stops=stops)
+    assert_same_record(a, b)
+    assert_same_supervisor(sa.controller, sb.controller)
+
+
+def test_long_model_building_run_compiled_equals_python():
+    """The stretched benchmark configuration (bench_sim._adaptive_rate), 20,000 samples."""
+    sc = _variant("spacecraft-model-building", duration=1000.0)
+    (a, b), (sa, sb) = run_both(lambda: prepare_closed_loop(sc, 1))
+    assert a.t.size == 20_000
+    assert_same_record(a, b)
+    assert_same_supervisor(sa.controller, sb.controller)
+    np.testing.assert_array_equal(sa.plant.x, sb.plant.x, strict=True)
 
 
 def _fixed_loop(N=600, *, method="zoh", faults=(), sensor=None, noise=0.0, u_lim=None):
