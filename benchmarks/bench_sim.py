@@ -23,8 +23,14 @@ from equivsys.scenarios.closed_loop import build_command, build_compensator, con
 from equivsys.scenarios.runner import run_scenario
 from equivsys.sim.signals import sample_times
 
-SCENARIOS = ["helicopter-failure-fixed", "helicopter-failure", "spacecraft-exact-3",
-             "spacecraft-model-building", "dutch-roll-bias"]
+
+def _closed_loop_scenarios() -> list[str]:
+    from equivsys.scenarios.loader import builtin_scenarios
+
+    return [n for n in builtin_scenarios() if load_scenario(n).data.get("kind") == "closed-loop"]
+
+
+SCENARIOS = _closed_loop_scenarios()  # every closed-loop scenario's run time (issue 6)
 
 
 def _baseline(sc) -> float:
@@ -191,7 +197,10 @@ def run() -> str:
             res = run_scenario(sc)
             best = min(best, time.perf_counter() - t0)
         rate = res.t.size / best
-        base = max(_baseline(sc) for _ in range(3))
+        try:
+            base = max(_baseline(sc) for _ in range(3))
+        except Exception:  # noqa: BLE001 - no fixed initial compensator to compare with
+            base = float("nan")
         lines.append(f"{name:28s} {res.t.size:8d} {rate:10.0f} {base:10.0f} {rate / base:7.3f}")
         scen.append(dict(scenario=name, samples=int(res.t.size), samples_per_s=rate,
                          run_s=best, baseline_per_s=base))
