@@ -68,9 +68,11 @@ def section(data: dict) -> str:
         L += ["", f"Adaptive `{a['scenario']}` configuration, decisions every "
               f"{a['decision_interval_s']:g} s, {a['samples']:.0e} samples: "
               f"{a['compiled_per_s']:.3g} samples/s compiled, {a['python_per_s']:.3g} "
-              "per-sample; the decision samples still run in Python and dominate."]
+              "per-sample (the quiet decision instants are evaluated in the kernel; the "
+              "decisions that act, and their redesigns, run in Python)."]
         if cl.get("scenarios"):
-            L += ["", "| scenario | samples | samples/s | run s |", "|---|---|---|---|"]
+            L += ["", "Every closed-loop scenario (`run_scenario`, best of 3, set-up included):", "",
+                  "| scenario | samples | samples/s | run s |", "|---|---|---|---|"]
             for sc in cl["scenarios"]:
                 L.append(f"| {sc['scenario']} | {sc['samples']} | {sc['samples_per_s']:.0f} | "
                          f"{sc['run_s']:.3f} |")
