@@ -71,8 +71,8 @@ def section(data: dict) -> str:
               "per-sample (the quiet decision instants are evaluated in the kernel; the "
               "decisions that act, and their redesigns, run in Python)."]
         if cl.get("scenarios"):
-            L += ["", "Every closed-loop scenario (`run_scenario`, best of 3, set-up included):", "",
-                  "| scenario | samples | samples/s | run s |", "|---|---|---|---|"]
+            L += ["", "Every closed-loop scenario (`run_scenario`, best of 3, set-up included):",
+                  "", "| scenario | samples | samples/s | run s |", "|---|---|---|---|"]
             for sc in cl["scenarios"]:
                 L.append(f"| {sc['scenario']} | {sc['samples']} | {sc['samples_per_s']:.0f} | "
                          f"{sc['run_s']:.3f} |")
