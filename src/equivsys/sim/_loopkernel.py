@@ -31,6 +31,18 @@ DONE, NONFINITE, REINIT, DECIDE = 0, 1, 2, 3
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
+def _clip(v, lo, hi, has_lo, has_hi):
+    """Plant.saturate for one scalar (np.maximum / np.minimum; NaN passes through)."""
+    if has_lo and not (v != v) and not (lo != lo):
+        if v < lo:
+            v = lo
+    if has_hi and not (v != v) and not (hi != hi):
+        if v > hi:
+            v = hi
+    return v
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
 def _val(s, c, mwin):
     n = c
     if mwin > 0 and n > mwin:
@@ -258,14 +270,7 @@ def loop_chunk(k0, k1, adaptive,
                 for j in range(m):
                     uc[j] = uc[j] + Exc[k, j]
             for j in range(m):  # Plant.saturate(uc) -> ua
-                v = uc[j]
-                if has_lo and not (v != v) and not (lo[j] != lo[j]):
-                    if v < lo[j]:
-                        v = lo[j]
-                if has_hi and not (v != v) and not (hi[j] != hi[j]):
-                    if v > hi[j]:
-                        v = hi[j]
-                ua[j] = v
+                ua[j] = _clip(uc[j], lo[j], hi[j], has_lo, has_hi)
             for q in range(m):
                 uin[q] = ua[q]
         # comp_update(Phi, Gam, Hc, K, xh, y, uin, innov, xnew); uin = uc (adaptive: the
@@ -441,24 +446,10 @@ def loop_chunk(k0, k1, adaptive,
                 for j in range(m):
                     uc[j] = uc[j] + Exc[k, j]
             for j in range(m):  # Plant.saturate(uc) -> ua
-                v = uc[j]
-                if has_lo and not (v != v) and not (lo[j] != lo[j]):
-                    if v < lo[j]:
-                        v = lo[j]
-                if has_hi and not (v != v) and not (hi[j] != hi[j]):
-                    if v > hi[j]:
-                        v = hi[j]
-                ua[j] = v
+                ua[j] = _clip(uc[j], lo[j], hi[j], has_lo, has_hi)
         # plant: hold the applied input over the sample (saturation is idempotent)
         for j in range(m):  # Plant.saturate(ua) -> drive
-            v = ua[j]
-            if has_lo and not (v != v) and not (lo[j] != lo[j]):
-                if v < lo[j]:
-                    v = lo[j]
-            if has_hi and not (v != v) and not (hi[j] != hi[j]):
-                if v > hi[j]:
-                    v = hi[j]
-            drive[j] = v
+            drive[j] = _clip(ua[j], lo[j], hi[j], has_lo, has_hi)
         if has_pn:
             for j in range(m):
                 drive[j] = drive[j] + pnoise[j] * Zp[i, j]
