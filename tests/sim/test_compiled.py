@@ -312,3 +312,32 @@ def test_diverging_identifier_restart_inside_the_kernel():
     ev = [e for e in sa.controller.events if e["kind"] == "reinit-identifier"]
     assert ev and _strip(ev) == _strip([e for e in sb.controller.events
                                         if e["kind"] == "reinit-identifier"])
+
+
+def test_fixed_loop_size_specialized_kernel_equals_generic(monkeypatch):
+    """The generated fixed-compensator kernel (sim/_loopgen.py) is the one used for a fixed
+    compensator with a ZOH plant, and equals the generic kernel bit for bit."""
+    from equivsys.sim import _loopgen
+
+    used = []
+    orig = _loopgen.fixed_kernel
+
+    def spy(*sizes):
+        used.append(sizes)
+        return orig(*sizes)
+
+    monkeypatch.setattr(_loopgen, "fixed_kernel", spy)
+    kw = dict(noise=0.05, sensor=lambda: Sensor(1, bias=0.01, amplitude=0.02, omega=3.0,
+                                               noise_std=0.01, rng=np.random.default_rng(9)),
+              faults=[Fault(t=7.0, B_scale=0.5)], u_lim=0.8)
+    make = _fixed_loop(**kw)
+    gen = make()
+    gen.run()
+    assert used and set(used) == {(3, 3, 1, 1)}
+    monkeypatch.setattr(_loopgen, "MAX_ENTRIES", 0)  # force the generic kernel
+    used.clear()
+    ref = make()
+    ref.run()
+    assert not used
+    assert_same_record(gen.record, ref.record)
+    np.testing.assert_array_equal(gen.controller.xh, ref.controller.xh, strict=True)

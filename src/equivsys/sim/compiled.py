@@ -49,6 +49,7 @@ import math
 
 import numpy as np
 
+from equivsys.sim import _loopgen
 from equivsys.sim._loopkernel import (  # noqa: F401 - CHUNK is read here
     CHUNK,
     F_DT,
@@ -398,21 +399,35 @@ def advance(sim, stop: int) -> None:
         cs = np.array([ctl._ymax, ctl._umax]) if ctl is not None else np.zeros(2)
         G = _gate_pack(ctl, n, p + nbeta * plant.r * plant.m) if ctl is not None else _NO_GATE
         exc = sim.excitation
-        kend, status = loop_chunk(
-            k0, k1, ctl is not None,
-            x, P1, P2, plant.H, rk2, nsub, h, lo, hi, plant.u_min is not None,
-            plant.u_max is not None, plant._noise, has_pn, Zp,
-            sensor is not None, *(_sensor_args(sensor, plant.r)), has_sn, Zs, plant.dt,
-            plant.k, rec.y_com, exc if exc is not None else np.zeros((1, plant.m)),
-            exc is not None,
-            comp._Phi, comp._Gamma, comp._H, comp._K, comp._C, comp._F, xh,
-            nf, p, nbeta, ibuf, ibuf0, nstate, icnt, icnt0, oe, guard, ra, rb,
-            win is not None, WY, WU, wcnt,
-            msum, mcnt, mbuf, w,
-            _NORMS[merit.normalization], merit.y_amp,
-            cs, last_pred,
-            rec.t, rec.y, rec.y_plant, rec.u, rec.y_model, rec.y_lms,
-            rec.merit["sigma_lms"], rec.merit["sigma_i"], rec.merit["sigma_c"], *G)
+        exc_arr = exc if exc is not None else np.zeros((1, plant.m))
+        sen = _sensor_args(sensor, plant.r)
+        if ctl is None and not rk2 and _loopgen.specializable(plant.n, comp.n, plant.m,
+                                                             plant.r):
+            # fixed compensator: the size-specialized kernel (same statements, same order)
+            kend, status = _loopgen.fixed_kernel(plant.n, comp.n, plant.m, plant.r)(
+                k0, k1, x, xh, P1, P2, plant.H, comp._Phi, comp._Gamma, comp._H, comp._K,
+                comp._C, comp._F, lo, hi, plant.u_min is not None, plant.u_max is not None,
+                plant._noise, has_pn, Zp, sensor is not None, *sen, has_sn, Zs, plant.dt,
+                plant.k, rec.y_com, exc_arr, exc is not None, msum, mcnt, mbuf, w,
+                _NORMS[merit.normalization], merit.y_amp, *_loopgen.scratch(CHUNK),
+                rec.t, rec.y, rec.y_plant, rec.u,
+                rec.y_model, rec.merit["sigma_lms"], rec.merit["sigma_i"],
+                rec.merit["sigma_c"])
+        else:
+            kend, status = loop_chunk(
+                k0, k1, ctl is not None,
+                x, P1, P2, plant.H, rk2, nsub, h, lo, hi, plant.u_min is not None,
+                plant.u_max is not None, plant._noise, has_pn, Zp,
+                sensor is not None, *sen, has_sn, Zs, plant.dt,
+                plant.k, rec.y_com, exc_arr, exc is not None,
+                comp._Phi, comp._Gamma, comp._H, comp._K, comp._C, comp._F, xh,
+                nf, p, nbeta, ibuf, ibuf0, nstate, icnt, icnt0, oe, guard, ra, rb,
+                win is not None, WY, WU, wcnt,
+                msum, mcnt, mbuf, w,
+                _NORMS[merit.normalization], merit.y_amp,
+                cs, last_pred,
+                rec.t, rec.y, rec.y_plant, rec.u, rec.y_model, rec.y_lms,
+                rec.merit["sigma_lms"], rec.merit["sigma_i"], rec.merit["sigma_c"], *G)
         used = kend - k0
         _rewind(plant._rng, p_state, used, plant.m)
         _rewind(sensor._rng if sensor is not None else None, s_state, used, plant.r)
