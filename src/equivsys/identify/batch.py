@@ -7,7 +7,9 @@ own data, initial estimate, step sizes and scales.
 
 Layout: the cases are grouped in blocks of :data:`BLOCK` lanes; a block's state is a
 ``(n_state, BLOCK)`` array (lane index fastest), the time loop runs outside and the lanes inside,
-so the compiler vectorizes the per-sample update across cases (SIMD across filters); blocks are
+so the compiler vectorizes the per-sample update across cases (SIMD across filters; the lane
+count is read at run time, since a constant count gets the loop fully unrolled and left
+scalar); blocks are
 distributed over threads with ``numba.prange``. Each chunk of :data:`CHUNK` samples of a block's
 data is first copied (transposed) into a lane-major buffer so that the inner loop reads
 contiguous vectors. The per-lane arithmetic is generated from the statements of the single-filter
@@ -76,6 +78,7 @@ def _batch_source(nf, p, nb_, m, r, oe, guard, unit, record) -> str:
          "@nb.njit(parallel=True, cache=True, nogil=True)",
          "def run(Y, U, S, NUP, E, count0, BAD):",
          "    B = Y.shape[0]", "    N = Y.shape[1]", "    nblk = S.shape[0]",
+         "    LN = NUP.shape[1]  # lanes, read at run time so that the lane loop vectorizes",
          "    for bi in nb.prange(nblk):",
          "        st = S[bi]", "        nup = NUP[bi]",
          f"        yb = np.zeros({_CH * r * _BL})", f"        ub = np.zeros({_CH * m * _BL})",
@@ -98,7 +101,7 @@ def _batch_source(nf, p, nb_, m, r, oe, guard, unit, record) -> str:
           "                cnt = count0 + k0 + t",
           f"                tr = t * {r * _BL}",
           f"                tm = t * {m * _BL}",
-          f"                for j in range({_BL}):"]
+          "                for j in range(LN):"]
     S += [f"                    {v} = st[{i * _BL} + j]" for i, v in enumerate(state)]
     S += [f"                    {v} = st[{(len(state) + i) * _BL} + j]"
           for i, v in enumerate(params)]
