@@ -50,13 +50,29 @@ def machine() -> dict:
                 loadavg=list(os.getloadavg()), time=time.strftime("%Y-%m-%dT%H:%M:%S"))
 
 
+_BUILT: set = set()
+
+
 def c_reference(n, m, r, N=N_REC) -> float:
     BUILD.mkdir(exist_ok=True)
     exe = BUILD / f"lms_ref_{n}_{m}_{r}"
-    subprocess.run(["gcc", "-O3", "-march=native", f"-DNN={n}", f"-DMM={m}", f"-DRR={r}",
-                    str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
+    if (n, m, r) not in _BUILT:  # built once per benchmark run, in the same run
+        subprocess.run(["gcc", "-O3", "-march=native", f"-DNN={n}", f"-DMM={m}", f"-DRR={r}",
+                        str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
+        _BUILT.add((n, m, r))
     out = subprocess.run([str(exe), str(N), "50"], check=True, capture_output=True, text=True)
     return float(out.stdout.split()[0])
+
+
+def kernel_and_c(n, m, r, rounds=3) -> tuple[float, float, float]:
+    """Kernel, ``run()`` and C reference ns/sample, measured in interleaved rounds (best of
+    each), so that the ratio compares the two under the same machine state."""
+    tk = trun = tc = float("inf")
+    for _ in range(rounds):
+        a, b = kernel_ns(n, m, r)
+        tk, trun = min(tk, a), min(trun, b)
+        tc = min(tc, c_reference(n, m, r))
+    return tk, trun, tc
 
 
 def kernel_ns(n, m, r, N=N_REC) -> tuple[float, float]:
@@ -237,12 +253,12 @@ def run() -> str:
     data = dict(machine=machine(), kernels=[], update=[])
     lines = [f"machine: {data['machine']['cpu']}, {data['machine']['cores']} cores, "
              f"load {data['machine']['loadavg']}",
-             f"LMS ns/sample, record {N_REC} (best of N); ratios to the C reference",
+             f"LMS ns/sample, record {N_REC} (best of N, kernel and C interleaved in 3 rounds); "
+             "ratios to the C reference",
              f"{'(n,m,r)':>10} {'kernel':>8} {'run()':>8} {'C -O3':>8} {'k/C':>6} "
              f"{'numpy':>9} {'padasip':>9} {'pad/k':>7}"]
     for n, m, r in SIZES:
-        tk, trun = kernel_ns(n, m, r)
-        tc = c_reference(n, m, r)
+        tk, trun, tc = kernel_and_c(n, m, r)
         tnp = numpy_ns(n, m, r)
         tpa = padasip_ns(n) if m == r == 1 else float("nan")
         data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=trun, c_ns=tc,

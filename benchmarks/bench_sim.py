@@ -80,7 +80,7 @@ def _fixed_ns(n_states: int, N: int, compiled: bool) -> float:
 
     ss, comp, cmd = _fixed_setup(n_states, N)
     best = np.inf
-    for _ in range(3 if compiled else 1):
+    for _ in range(5 if compiled else 1):
         sim = Simulation(Plant(ss, 0.05), deepcopy(comp), cmd, compiled=compiled)
         t0 = time.perf_counter()
         sim.run()
@@ -112,7 +112,7 @@ def _adaptive_rate(N: int, compiled: bool) -> float:
     data.pop("merit", None)
     sc = validate(data, "bench:spacecraft-model-building-long")
     best = np.inf
-    for _ in range(2 if compiled else 1):
+    for _ in range(3 if compiled else 1):
         sim = prepare_closed_loop(sc, 1)
         sim.compiled = compiled
         t0 = time.perf_counter()
@@ -133,8 +133,9 @@ def compiled_loop() -> tuple[dict, list[str]]:
 
     _fixed_ns(2, 2000, True)  # compile (or load from the disk cache) first
     out = {"fixed": [], "adaptive": {}}
-    lines = ["compiled closed loop (issue 8 item 3), 10^6 samples; python = the per-sample path "
-             "of the same objects (bit-identical), numpy = augmented recursion",
+    lines = ["compiled closed loop (issue 8 item 3), 10^6 samples, best of 5 (adaptive: 3); "
+             "python = the per-sample path of the same objects (bit-identical), numpy = "
+             "augmented recursion",
              f"{'fixed compensator':18s} {'compiled':>10} {'python':>10} {'numpy':>10} "
              f"{'py/comp':>8}"]
     for n in (2, 6):
