@@ -135,3 +135,18 @@ def test_whole_model_update_of_order_six_designs_in_modal_coordinates():
     np.testing.assert_allclose(StateSpace(ctl.compensator.Phi, ctl.compensator.Gamma,
                                           ctl.compensator.H, dt=0.1).frequency_response(w),
                                d.frequency_response(w), rtol=1e-6)
+
+
+def test_identifier_n_beta_reaches_the_realize_path_and_is_refused_elsewhere():
+    """[identifier] n_beta sets the plain LMS's numerator order (update = "realize"); with
+    "gamma" or "increment" the model fixes it, so giving it is an error naming the key."""
+    from equivsys.scenarios import ScenarioError
+
+    d = copy.deepcopy(load_scenario("spacecraft-lms-3").data)  # order 6, scalar steps
+    d["identifier"]["n_beta"] = 3
+    ctl = AdaptiveController.from_config(validate(d, "lms-3+n_beta"))
+    assert ctl.identifier.n_beta == 3 and ctl.identifier.beta.shape[0] == 3
+    d = copy.deepcopy(load_scenario("helicopter-failure").data)
+    d.setdefault("identifier", {})["n_beta"] = 1
+    with pytest.raises(ScenarioError, match="identifier.n_beta"):
+        AdaptiveController.from_config(validate(d, "heli+n_beta"))

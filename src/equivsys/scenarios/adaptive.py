@@ -91,6 +91,9 @@ def controller_from_scenario(scenario) -> AdaptiveController:
                   normalization=idf.get("normalization", "consistent"),
                   y_scale=idf.get("y_scale", 1.0), u_scale=idf.get("u_scale", 1.0), dt=dt)
     mu = idf.get("mu", 0.005)
+    if "n_beta" in idf and update != "realize":
+        raise ScenarioError(f"{src}: identifier.n_beta: only used with [adaptive] update = "
+                            f"'realize' (with {update!r} the model fixes the numerator order)")
     try:
         if update == "gamma":
             from equivsys.models import StateSpace
@@ -114,8 +117,9 @@ def controller_from_scenario(scenario) -> AdaptiveController:
                           alpha0=a0, beta0=b0, **common)
         else:
             n = idf.get("n", 2 * len(plant_modes(scenario)))
-            ident = LMS(n, m, r, mu, mu_alpha=idf.get("mu_alpha"), mu_beta=idf.get("mu_beta"),
-                        alpha0=idf.get("alpha0"), beta0=idf.get("beta0"), **common)
+            ident = LMS(n, m, r, mu, n_beta=idf.get("n_beta"), mu_alpha=idf.get("mu_alpha"),
+                        mu_beta=idf.get("mu_beta"), alpha0=idf.get("alpha0"),
+                        beta0=idf.get("beta0"), **common)
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{src}: identifier: {exc}") from exc
     design = dict(d.get("design", {}))
