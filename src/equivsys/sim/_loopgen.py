@@ -81,13 +81,19 @@ def _source(n: int, nc: int, m: int, r: int) -> str:
     A("    status = 0")
     A("    for k in range(k0, k1):")
     d = 2
+    zs = [f"z{j}" for j in range(nc)]
+
+    def dot(acc, mat, q, vec):
+        """``acc = sum_j mat[q, j] vec[j]``, left to right from 0.0 (the generic order)."""
+        A(ind(d) + f"{acc} = 0.0")
+        for j, v in enumerate(vec):
+            A(ind(d) + f"{acc} += {mat}{q}_{j} * {v}")
+
     A(ind(d) + "i = k - k0")
     A(ind(d) + "kp = kp0 + i")
     A(ind(d) + "t = kp * dtp")
     for q in range(r):  # mat_vec(Hp, x, yp)
-        A(ind(d) + "acc = 0.0")
-        for j in range(n):
-            A(ind(d) + f"acc += hp{q}_{j} * x{j}")
+        dot("acc", "hp", q, [f"x{j}" for j in range(n)])
         A(ind(d) + f"yp{q} = acc")
     A(ind(d) + "if has_sensor:")
     A(ind(d + 1) + "sn = math.sin(omega * t)")
@@ -106,17 +112,11 @@ def _source(n: int, nc: int, m: int, r: int) -> str:
     A(ind(d + 1) + "status = 1")
     A(ind(d + 1) + "break")
     for q in range(r):  # mat_vec(Hc, xh, ym)
-        A(ind(d) + "acc = 0.0")
-        for j in range(nc):
-            A(ind(d) + f"acc += hc{q}_{j} * z{j}")
+        dot("acc", "hc", q, zs)
         A(ind(d) + f"ym{q} = acc")
     for q in range(m):  # comp_control
-        A(ind(d) + "a = 0.0")
-        for j in range(r):
-            A(ind(d) + f"a += ff{q}_{j} * Ycom[k, {j}]")
-        A(ind(d) + "b = 0.0")
-        for j in range(nc):
-            A(ind(d) + f"b += cc{q}_{j} * z{j}")
+        dot("a", "ff", q, [f"Ycom[k, {j}]" for j in range(r)])
+        dot("b", "cc", q, zs)
         A(ind(d) + f"uc{q} = a - b")
     A(ind(d) + "if has_exc:")
     for j in range(m):
@@ -124,20 +124,12 @@ def _source(n: int, nc: int, m: int, r: int) -> str:
     for j in range(m):
         A(ind(d) + f"ua{j} = _clip(uc{j}, lo{j}, hi{j}, has_lo, has_hi)")
     for l in range(r):  # innovation
-        A(ind(d) + "acc = 0.0")
-        for j in range(nc):
-            A(ind(d) + f"acc += hc{l}_{j} * z{j}")
+        dot("acc", "hc", l, zs)
         A(ind(d) + f"in{l} = y{l} - acc")
     for q in range(nc):  # xnew
-        A(ind(d) + "a = 0.0")
-        for j in range(nc):
-            A(ind(d) + f"a += ph{q}_{j} * z{j}")
-        A(ind(d) + "b = 0.0")
-        for j in range(m):
-            A(ind(d) + f"b += ga{q}_{j} * ua{j}")
-        A(ind(d) + "c = 0.0")
-        for l in range(r):
-            A(ind(d) + f"c += kk{q}_{l} * in{l}")
+        dot("a", "ph", q, zs)
+        dot("b", "ga", q, [f"ua{j}" for j in range(m)])
+        dot("c", "kk", q, [f"in{l}" for l in range(r)])
         A(ind(d) + f"zn{q} = (a + b) + c")
     for q in range(nc):
         A(ind(d) + f"z{q} = zn{q}")
@@ -164,12 +156,8 @@ def _source(n: int, nc: int, m: int, r: int) -> str:
     for j in range(m):
         A(ind(d + 1) + f"dr{j} = dr{j} + pn{j} * Zp[i, {j}]")
     for q in range(n):  # zoh_step
-        A(ind(d) + "a = 0.0")
-        for j in range(n):
-            A(ind(d) + f"a += p{q}_{j} * x{j}")
-        A(ind(d) + "b = 0.0")
-        for j in range(m):
-            A(ind(d) + f"b += g{q}_{j} * dr{j}")
+        dot("a", "p", q, [f"x{j}" for j in range(n)])
+        dot("b", "g", q, [f"dr{j}" for j in range(m)])
         A(ind(d) + f"xp{q} = a + b")
     for q in range(n):
         A(ind(d) + f"x{q} = xp{q}")
