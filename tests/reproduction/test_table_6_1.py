@@ -88,3 +88,49 @@ def test_pinned_values(vals):
     assert s["IMLMS-3"] == pytest.approx(0.151, abs=0.002)  # thesis .101: missed
     assert s["LMS-2"] == pytest.approx(0.246, abs=0.002)  # thesis .169: missed (fragile setting)
     assert s["LMS-3"] == pytest.approx(0.388, abs=0.002)  # thesis .157: missed
+
+
+@pytest.mark.xfail(strict=True, reason="blocked (docs/chapter6.md, 'The plain-LMS columns'): a "
+                   "1000-sample LMS at T = .05 cannot converge (regressor eigenvalue spread "
+                   "1e10 / 1e16), so LMS-2 .246 > exact-1 .184 and LMS-3 .388 > LMS-2")
+def test_full_thesis_ordering(vals):
+    """Table 6.1 / spec 03 3.4: exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < LMS-3 < LMS-2 < exact-1.
+    Strict: this test fails as soon as the ordering is reached, so the marker must go then."""
+    s = {k: v["sigma_c"] for k, v in vals.items()}
+    assert s["exact-3"] < s["IMLMS-3"] < min(s["exact-2"], s["IMLMS-2"])
+    assert abs(s["exact-2"] - s["IMLMS-2"]) <= 0.02
+    assert max(s["exact-2"], s["IMLMS-2"]) < s["LMS-3"] < s["LMS-2"] < s["exact-1"]
+
+
+def test_converged_order_6_lms_lands_in_the_thesis_lms_3_slot(vals):
+    """Diagnostic for the LMS-3 column (spec 03 3.4): the order-6 LMS frozen at the
+    least-squares fit of the 0-50 record (the point the filter converges to; here the true
+    ARMA model, whose double pole at z = 1 the modal coordinates keep controllable) gives a
+    loop between IMLMS-2 and exact-1, where the thesis puts LMS-3, and within .03 of the
+    thesis's .157. The scenario's 1000-sample LMS gets nowhere near this point."""
+    import copy
+    import warnings
+
+    from equivsys.scenarios import load_scenario, run_scenario
+    from equivsys.scenarios.closed_loop import prepare_closed_loop
+    from equivsys.scenarios.loader import validate
+
+    sc = load_scenario("spacecraft-lms-3")
+    sim = prepare_closed_loop(sc, 1)
+    sim.run(until=1001)  # samples 0..1000 precede the decision at t = 50
+    Y, U = sim.record.y[:1001, 0], sim.record.u[:1001, 0]
+    n = 6
+    X = np.array([np.r_[Y[k - n:k][::-1], U[k - n:k][::-1]] for k in range(n, Y.size)])
+    th = np.linalg.lstsq(X, Y[n:], rcond=None)[0]
+    data = copy.deepcopy(sc.data)
+    data["identifier"].update(mu_alpha=0.0, mu_beta=0.0, alpha0=th[:n].tolist(),
+                              beta0=th[n:].reshape(n, 1, 1).tolist())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_scenario(validate(data, "lms-3-converged"))
+    assert [e["kind"] for e in r.events if e["kind"] in ("update-model", "rejected")] == [
+        "update-model"]
+    s = r.metrics["sigma_c_50_100s"]
+    assert r.metrics["closed_loop_stable"]
+    assert vals["IMLMS-2"]["sigma_c"] < s < vals["exact-1"]["sigma_c"]
+    assert s == pytest.approx(0.168, abs=0.002)  # thesis LMS-3 .157: within .03

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg
 
 from equivsys.models import ArmaModel, StateSpace, combine_denominators, discretize
+from equivsys.realize.modal import modal_coordinates  # re-exported (controller, calibrations)
 
 __all__ = ["Block", "ModalModel", "split_increment", "split_with_known", "known_numerator",
            "prior_numerator", "realize_block", "gamma_from_numerator", "continuous_input_matrix",
@@ -452,50 +453,3 @@ def continuous_input_matrix(A, Gamma, dt: float) -> np.ndarray:
     aug[:n, n:] = np.eye(n)
     W = scipy.linalg.expm(aug * dt)[:n, n:]
     return np.linalg.solve(W, np.asarray(Gamma, dtype=float))
-
-
-def modal_coordinates(A, B, H, cond_max: float = 1e8):
-    """A similarity transform of a realization to real modal (block-diagonal) form.
-
-    The observer canonical form of chapter IV is badly conditioned for orders above about 4,
-    and the Riccati equations of the design then fail their residual checks; the transfer
-    function does not depend on the coordinates, so the design is done on the real modal form
-    ``A' = V^-1 A V``, ``B' = V^-1 B``, ``H' = H V`` when the eigenvector matrix is well enough
-    conditioned (distinct eigenvalues), otherwise on the given form.
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-        Dynamics.
-    B : array_like, shape (n, m)
-        Input matrix.
-    H : array_like, shape (r, n)
-        Output matrix.
-    cond_max : float
-        Largest acceptable condition number of the eigenvector matrix.
-
-    Returns
-    -------
-    A, B, H : ndarray
-        The transformed (or unchanged) matrices.
-    transformed : bool
-        Whether the modal form was used.
-
-    Examples
-    --------
-    >>> A2, B2, H2, done = modal_coordinates([[1.2, 1.0], [-0.35, 0.0]], [[1.0], [0.0]],
-    ...                                      [[1.0, 0.0]])
-    >>> done, sorted(np.round(np.diag(A2), 6).tolist())
-    (True, [0.5, 0.7])
-    """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float)
-    H = np.asarray(H, dtype=float)
-    w, V = np.linalg.eig(A)
-    if not np.all(np.isfinite(V)) or np.linalg.cond(V) > cond_max:
-        return A, B, H, False
-    wr, Vr = scipy.linalg.cdf2rdf(w, V)
-    if np.linalg.cond(Vr) > cond_max:
-        return A, B, H, False
-    Vi = np.linalg.inv(Vr)
-    return Vi @ A @ Vr, Vi @ B, H @ Vr, True
