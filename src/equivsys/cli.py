@@ -20,14 +20,6 @@ REPRODUCTIONS = {
 }
 
 
-def _available(target: str) -> bool:
-    mod, fn = REPRODUCTIONS[target]
-    try:
-        return hasattr(importlib.import_module(mod), fn)
-    except ImportError:
-        return False
-
-
 def _cmd_list(args) -> int:
     from equivsys.scenarios import builtin_scenarios, load_scenario
 
@@ -37,14 +29,12 @@ def _cmd_list(args) -> int:
         print(f"  {name:32s} {sc.data.get('description', '')}")
     print("reproductions:")
     for target in REPRODUCTIONS:
-        print(f"  {target}{'' if _available(target) else '  (not available in this version)'}")
-    try:
-        studies = importlib.import_module("equivsys.studies")
-        print("studies:")
-        for name in getattr(studies, "list_studies", list)():
-            print(f"  {name}")
-    except ImportError:
-        pass
+        print(f"  {target}")
+    from equivsys.studies import list_studies
+
+    print("studies:")
+    for name in list_studies():
+        print(f"  {name}")
     return 0
 
 
@@ -100,30 +90,26 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    targets = list(REPRODUCTIONS) if args.target == "all" else [args.target]
+    if args.target == "all":  # chapter-6 writes table-6.1.md too: run Table 6.1 once
+        targets = [t for t in REPRODUCTIONS if t != "table-6.1"]
+    else:
+        targets = [args.target]
     out = Path(args.out)
-    status = 0
     for target in targets:
-        if not _available(target):
-            print(f"equivsys: {target}: not available in this version", file=sys.stderr)
-            status = 2 if args.target != "all" else status
-            continue
         mod, fn = REPRODUCTIONS[target]
         module = importlib.import_module(mod)
-        if args.calibrate and target == "table-6.1" and hasattr(module, "calibrate"):
-            print(module.calibrate(out))
-        text = getattr(module, fn)(out)
-        print(text)
+        if args.calibrate and target in ("table-6.1", "chapter-6"):
+            from equivsys.report.table_6_1 import calibrate
+
+            print(calibrate(out))
+        print(getattr(module, fn)(out))
     print(f"wrote {out}")
-    return status
+    return 0
 
 
 def _cmd_study(args) -> int:
-    try:
-        studies = importlib.import_module("equivsys.studies")
-    except ImportError:
-        print("equivsys: studies are not available in this version", file=sys.stderr)
-        return 2
+    from equivsys import studies
+
     if args.name not in studies.list_studies():
         print(f"equivsys: unknown study {args.name!r} (available: "
               f"{', '.join(studies.list_studies())})", file=sys.stderr)
@@ -162,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("target", nargs="?", default="all", choices=[*REPRODUCTIONS, "all"])
     rep.add_argument("--out", default="results", help="output folder (default results)")
     rep.add_argument("--calibrate", action="store_true",
-                     help="rerun the Table 6.1 weight search before the table")
+                     help="rerun the Table 6.1 weight search first (table-6.1, chapter-6, all)")
     rep.set_defaults(func=_cmd_reproduce)
     st = sub.add_parser("study", help="run a chapter III parameter study")
     st.add_argument("name")

@@ -1,4 +1,7 @@
-"""`equivsys reproduce chapter-6` writes the VI-A rows and figures VI-1 to VI-4."""
+"""`equivsys reproduce chapter-6` (issue 6 item 8): one side-by-side table for sections VI-A,
+VI-B (Table 6.1, the IMLMS frequencies, MIMO) and VI-C, with figures VI-1 to VI-18."""
+
+import re
 
 from equivsys.cli import main
 
@@ -7,5 +10,34 @@ def test_chapter_6_report(tmp_path, capsys):
     assert main(["reproduce", "chapter-6", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "chapter-6.md").read_text()
     assert "VI-A b11 error at 75 s, LMS only | 0.2500 | 0.2470" in text
-    for fig in ("fig-VI-1.png", "fig-VI-2.png", "fig-VI-3.png", "fig-VI-4.png"):
-        assert (tmp_path / fig).is_file()
+    for head in ("## VI-A", "## VI-B", "## VI-C", "## Table 6.1 in full", "## Figures"):
+        assert head in text
+    # every row: quantity, thesis, equivsys, difference, verdict
+    rows = [ln for ln in text.splitlines() if re.match(r"\| VI-[ABC] ", ln)]
+    assert len(rows) == 6 + 11 + 8
+    assert all(ln.count("|") == 6 for ln in rows)
+    assert "| VI-B Table 6.1 sigma_c, exact-1 | 0.1820 | 0.1840 | +0.002 | within .03 |" in text
+    assert "| VI-C case c plant RMS change vs a | at least 30 % better | -0.377" in text
+    assert re.search(r"control influence of the identified mode \| < 1e-4 \| \d(\.\d)?e-\d\d ",
+                     text)
+    for k in range(1, 19):
+        assert (tmp_path / f"fig-VI-{k}.png").is_file(), k
+        assert f"(fig-VI-{k}.png)" in text
+    assert (tmp_path / "table-6.1.md").is_file()
+    assert "\n# Table 6.1" not in text  # embedded as a section, not a second title
+
+
+def test_reproduce_all_runs_table_6_1_once(tmp_path, monkeypatch, capsys):
+    """`reproduce all` writes every table; Table 6.1 comes from the chapter-6 run."""
+    import equivsys.report.table_6_1 as t61
+
+    calls = []
+    real = t61.run_table_6_1
+    monkeypatch.setattr(t61, "run_table_6_1", lambda: calls.append(1) or real())
+    import equivsys.report.vi_b as vib
+
+    monkeypatch.setattr(vib, "run_table_6_1", t61.run_table_6_1)
+    assert main(["reproduce", "all", "--out", str(tmp_path)]) == 0
+    assert len(calls) == 1
+    for f in ("table-3.2.md", "table-4.1.md", "table-4.2.md", "table-6.1.md", "chapter-6.md"):
+        assert (tmp_path / f).is_file(), f

@@ -1,4 +1,5 @@
-"""Matplotlib figures of identification runs (figures III-1 to III-4, III-17 to III-21 style)."""
+"""Matplotlib figures of identification and closed-loop runs (figures III-1 to III-4,
+III-17 to III-21, VI-5 to VI-18 style)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["identification_figures", "closed_loop_figures"]
+__all__ = ["identification_figures", "closed_loop_figures", "window_figure", "chain_schematic"]
 
 
 def _png(fig) -> bytes:
@@ -137,3 +138,103 @@ def closed_loop_figures(result) -> dict[str, bytes]:
     ax.set_title(f"{name}: figures of merit (eqs 5.31-5.34)")
     figs["merit"] = _png(fig)
     return figs
+
+
+def window_figure(result, t0: float, t1: float, title: str, output: str = "plant",
+                  channel: int = 0) -> bytes:
+    """Command and one output of a closed-loop run over ``[t0, t1)`` (figs VI-6 to VI-18).
+
+    Parameters
+    ----------
+    result : Result
+        From :func:`~equivsys.scenarios.run_scenario` for a closed-loop scenario.
+    t0, t1 : float
+        The time window, in the scenario's time unit.
+    title : str
+        Figure title (e.g. ``"fig VI-9: ..."``).
+    output : {"plant", "sensor"}
+        Which output to draw: the plant's or the one the sensor reports.
+    channel : int
+        Output channel (MIMO runs).
+
+    Returns
+    -------
+    bytes
+        PNG content; supervisor events inside the window are marked.
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import load_scenario, run_scenario
+    >>> png = window_figure(run_scenario(load_scenario("first-order-demo")), 0.0, 5.0,
+    ...                     "demo")  # doctest: +SKIP
+    """
+    if output not in ("plant", "sensor"):
+        raise ValueError(f"output: expected 'plant' or 'sensor', got {output!r}")
+    if not t1 > t0:
+        raise ValueError(f"t1: expected a value above t0 = {t0}, got {t1}")
+    rec = result.record
+    sel = (rec.t >= t0) & (rec.t < t1)
+    y = rec.y_plant if output == "plant" else rec.y
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    ax.step(rec.t[sel], rec.y_com[sel, channel], where="post", color="k", lw=0.8,
+            label="y_com")
+    ax.plot(rec.t[sel], y[sel, channel], lw=1.0, label=f"{output} output")
+    for ev in result.events:
+        if t0 <= ev["t"] < t1:
+            ax.axvline(ev["t"], color="r", ls="--", lw=0.8)
+            ax.annotate(ev.get("kind", "event"), (ev["t"], 0.95), fontsize=7, color="r",
+                        xycoords=("data", "axes fraction"), rotation=90, va="top")
+    ax.set_xlabel("time")
+    ax.set_ylabel("output")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8, loc="upper right")
+    return _png(fig)
+
+
+def chain_schematic(masses, actuators, title: str) -> bytes:
+    """Masses in a line joined by springs, actuated and sensed masses marked (fig VI-5).
+
+    Parameters
+    ----------
+    masses : sequence of float
+        Masses, in units of the first.
+    actuators : sequence of int
+        1-based indices of the masses with a collocated actuator/sensor pair.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    bytes
+        PNG content.
+
+    Examples
+    --------
+    >>> png = chain_schematic([1.0, 0.716, 2.817], [2], "fig VI-5")
+    >>> png[:4] == bytes([0x89]) + b"PNG"
+    True
+    """
+    fig, ax = plt.subplots(figsize=(7, 2.2))
+    x = 0.0
+    centres = []
+    for i, m in enumerate(masses):
+        w = 0.6 + 0.25 * np.sqrt(m)
+        ax.add_patch(plt.Rectangle((x, 0.0), w, w, fill=False, lw=1.5))
+        ax.text(x + w / 2, w / 2, f"m{i + 1}\n{m:g}", ha="center", va="center", fontsize=9)
+        centres.append((x + w / 2, w))
+        if i < len(masses) - 1:  # zigzag spring to the next mass
+            xs = np.linspace(x + w, x + w + 1.0, 13)
+            ys = 0.3 + 0.08 * np.r_[0, np.tile([1, -1], 5), 1, 0][:13]
+            ax.plot(xs, ys, "k", lw=1)
+            ax.text(x + w + 0.5, 0.48, f"k{i + 1}", ha="center", fontsize=8)
+        x += w + 1.0
+    for j in actuators:
+        cx, top = centres[j - 1]
+        ax.annotate("", (cx, top), (cx, top + 0.5), arrowprops={"arrowstyle": "->"})
+        ax.text(cx, top + 0.55, f"u, y at m{j}", ha="center", fontsize=8)
+    ax.set_xlim(-0.2, x)
+    ax.set_ylim(-0.2, 2.0)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.set_title(title, fontsize=10)
+    return _png(fig)

@@ -6,7 +6,7 @@ truncated models (1, 2, 3 modes), on the IMLMS-built models (2, 3 modes, one run
 and 6, ``spacecraft-lms-2``/``-3``, window 50-100) -- and writes the side-by-side table
 (thesis value, equivsys value, difference, verdict). :func:`calibrate` reruns the
 documented search over design weights and sigma_c normalization (spec 03 section 3.4): the
-thesis states neither. :func:`chapter_6` is the VI-B section of the chapter VI report.
+thesis states neither. The VI-B section of the chapter VI report is :mod:`equivsys.report.vi_b`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,8 @@ import numpy as np
 
 from equivsys.report.io import atomic_write_text
 
-__all__ = ["table_6_1", "table_6_1_values", "chapter_6", "calibrate", "THESIS_6_1"]
+__all__ = ["table_6_1", "table_6_1_values", "run_table_6_1", "calibrate", "verdict",
+           "THESIS_6_1", "SCENARIOS"]
 
 #: Table 6.1's normalized command-following errors, by column.
 THESIS_6_1 = {"exact-1": 0.182, "exact-2": 0.126, "exact-3": 0.083, "IMLMS-2": 0.131,
@@ -27,12 +28,65 @@ THESIS_6_1 = {"exact-1": 0.182, "exact-2": 0.126, "exact-3": 0.083, "IMLMS-2": 0
 _TOL = 0.03  # target band of the issue: each sigma_c within .03 of the thesis
 
 
+def verdict(column: str, sigma_c: float) -> str:
+    """The Table 6.1 verdict of one column: within .03 of the thesis's value, or missed.
+
+    Parameters
+    ----------
+    column : str
+        A key of :data:`THESIS_6_1`.
+    sigma_c : float
+        The value reached.
+
+    Returns
+    -------
+    str
+        ``"within .03"`` or ``"missed (docs/chapter6.md)"``.
+
+    Examples
+    --------
+    >>> verdict("exact-1", 0.184), verdict("LMS-3", 0.388)
+    ('within .03', 'missed (docs/chapter6.md)')
+    """
+    return "within .03" if abs(sigma_c - THESIS_6_1[column]) <= _TOL else \
+        "missed (docs/chapter6.md)"
+
+
 def _s_roots(poles, dt: float) -> list[complex]:
     return [complex(np.log(complex(*p)) / dt) for p in poles]
 
 
-def table_6_1_values() -> dict:
-    """Run the seven columns; sigma_c, loop stability and identified roots per column.
+#: Table 6.1 column (or run) -> scenario.
+SCENARIOS = {"exact-1": "spacecraft-exact-1", "exact-2": "spacecraft-exact-2",
+             "exact-3": "spacecraft-exact-3", "model-building": "spacecraft-model-building",
+             "LMS-2": "spacecraft-lms-2", "LMS-3": "spacecraft-lms-3"}
+
+
+def run_table_6_1() -> dict:
+    """Run the scenarios behind Table 6.1 (one run of each, see :data:`SCENARIOS`).
+
+    Returns
+    -------
+    dict
+        ``{key of SCENARIOS: Result}``.
+
+    Examples
+    --------
+    >>> sorted(run_table_6_1())  # doctest: +SKIP
+    ['LMS-2', 'LMS-3', 'exact-1', 'exact-2', 'exact-3', 'model-building']
+    """
+    from equivsys.scenarios import load_scenario, run_scenario
+
+    return {k: run_scenario(load_scenario(name)) for k, name in SCENARIOS.items()}
+
+
+def table_6_1_values(results: dict | None = None) -> dict:
+    """The seven columns: sigma_c, loop stability and identified roots per column.
+
+    Parameters
+    ----------
+    results : dict, optional
+        The runs of :func:`run_table_6_1` (run here when not given).
 
     Returns
     -------
@@ -46,15 +100,14 @@ def table_6_1_values() -> dict:
     >>> sorted(v)  # doctest: +SKIP
     ['IMLMS-2', 'IMLMS-3', 'LMS-2', 'LMS-3', 'exact-1', 'exact-2', 'exact-3']
     """
-    from equivsys.scenarios import load_scenario, run_scenario
-
+    res = results if results is not None else run_table_6_1()
     out = {}
     for k in (1, 2, 3):
-        r = run_scenario(load_scenario(f"spacecraft-exact-{k}"))
+        r = res[f"exact-{k}"]
         out[f"exact-{k}"] = {"sigma_c": r.metrics["sigma_c"],
                              "stable": r.metrics["closed_loop_stable"],
                              "max_abs_z": r.metrics["closed_loop_max_abs_z"], "roots": []}
-    mb = run_scenario(load_scenario("spacecraft-model-building"))
+    mb = res["model-building"]
     adds = [e for e in mb.events if e["kind"] == "add-mode"]
     dt = 1.0 / mb.scenario.data["sampling"]["rate_hz"]
     for i, (tag, win) in enumerate((("IMLMS-2", "50_100s"), ("IMLMS-3", "100_150s"))):
@@ -64,7 +117,7 @@ def table_6_1_values() -> dict:
                     "max_abs_z": mb.metrics["closed_loop_max_abs_z"] if i == 1 else None,
                     "roots": roots}
     for k in (2, 3):
-        r = run_scenario(load_scenario(f"spacecraft-lms-{k}"))
+        r = res[f"LMS-{k}"]
         ups = [e for e in r.events if e["kind"] == "update-model"]
         roots = _s_roots(ups[0]["identified_poles"], dt) if ups else []
         out[f"LMS-{k}"] = {"sigma_c": r.metrics["sigma_c_50_100s"],
@@ -80,13 +133,15 @@ def _fmt_roots(roots) -> str:
     return ", ".join(f"{r.real:.3f}{r.imag:+.3f}j" for r in up) or "-"
 
 
-def table_6_1(out: Path) -> str:
+def table_6_1(out: Path, values: dict | None = None) -> str:
     """Run Table 6.1 and write ``out/"table-6.1.md"`` (atomically).
 
     Parameters
     ----------
     out : Path
         Output folder (created if needed).
+    values : dict, optional
+        :func:`table_6_1_values` output (computed when not given).
 
     Returns
     -------
@@ -97,7 +152,7 @@ def table_6_1(out: Path) -> str:
     --------
     >>> md = table_6_1(Path("/tmp/t61"))  # doctest: +SKIP
     """
-    vals = table_6_1_values()
+    vals = values if values is not None else table_6_1_values()
     lines = ["# Table 6.1: normalized command-following error sigma_c", "",
              "Setting (one for every column, benchmarks/calibrate_table_6_1.py): rho_C = 100 "
              "on y, rho_K = 1e3, Qu = 1, sigma_c = RMS(y_com - y) / (2 y_amp) over the 50 "
@@ -108,42 +163,13 @@ def table_6_1(out: Path) -> str:
         v = vals[col]
         s = v["sigma_c"]
         diff = s - th
-        verdict = "within .03" if abs(diff) <= _TOL else "missed (docs/chapter6.md)"
         st = "-" if v["stable"] is None else ("yes" if v["stable"] else "NO")
-        lines.append(f"| {col} | {th:.3f} | {s:.3f} | {diff:+.3f} | {verdict} | {st} | "
+        lines.append(f"| {col} | {th:.3f} | {s:.3f} | {diff:+.3f} | {verdict(col, s)} | {st} | "
                      f"{_fmt_roots(v['roots'])} |")
     md = "\n".join(lines) + "\n"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "table-6.1.md", md)
-    return md
-
-
-def chapter_6(out: Path) -> str:
-    """The VI-B section of the chapter VI report (Table 6.1), written to ``out``.
-
-    The lead merges VI-A rows (``equivsys.report.vi_a.vi_a_rows``) when that module exists.
-
-    Parameters
-    ----------
-    out : Path
-        Output folder.
-
-    Returns
-    -------
-    str
-        Markdown.
-    """
-    parts = []
-    try:
-        from equivsys.report.vi_a import vi_a_rows  # provided by the VI-A work
-
-        parts.append("## VI-A\n\n" + str(vi_a_rows()))
-    except ImportError:
-        pass
-    parts.append("## VI-B\n\n" + table_6_1(out))
-    md = "\n\n".join(parts)
-    atomic_write_text(Path(out) / "chapter-6.md", md)
     return md
 
 
