@@ -12,14 +12,21 @@ tests/reproduction/test_spacecraft_exact.py:
    numerator by least squares) on the 0-50 record: it has a single minimum, at the third mode;
 4. the ceiling of a loop whose inputs stay along v: the exact 2- and 3-mode designs with the input
    matrix projected on v, run 150 units;
-5. a grid over the per-stage IMLMS step sizes of ``spacecraft-mimo``, ranked by stability,
-   identified frequencies within 5 % (spec 03 section 3.4) and the per-output sigma_c over
-   100-150 (the Table 6.1 IMLMS-3 window).
+5. a grid over the per-stage IMLMS step sizes of ``spacecraft-mimo`` without the probe, ranked
+   by stability, identified frequencies within 5 % (spec 03 section 3.4) and the per-output
+   sigma_c over 100-150 (the Table 6.1 IMLMS-3 window);
+6. the known probe input (``[probe]``, the controller's doublets on one input at a time): a grid
+   over amplitude, pulse length and period, the switch-off time, a re-tune of the stage step
+   sizes with the probe on, the robustness of the shipped setting (+/- 20 %), and why the goal
+   (below SISO) is not reached: the identified blocks' input gain orthogonal to the rigid-body
+   direction, against the exact model's.
 
-Usage::
+Items 1-5 are the diagnosis without the probe (the scenario with its ``[probe]`` table removed);
+item 6 ships. Usage::
 
     python benchmarks/calibrate_mimo.py            # everything (about 30 s)
-    python benchmarks/calibrate_mimo.py --no-grid  # items 1-4 and the scenario as shipped
+    python benchmarks/calibrate_mimo.py --no-grid  # items 1-4, the scenario with and without
+                                                   # the probe, item 6 without its grids
 """
 
 from __future__ import annotations
@@ -30,29 +37,39 @@ import sys
 
 import numpy as np
 
+from equivsys.controller import probe_schedule, probe_value
 from equivsys.design import design_compensator
 from equivsys.models import discretize
 from equivsys.scenarios import load_scenario, run_scenario
+from equivsys.scenarios.adaptive import initial_model
 from equivsys.scenarios.closed_loop import (
     build_compensator,
     closed_loop_poles,
     continuous_plant,
     design_model,
     plant_modes,
+    prepare_closed_loop,
 )
 from equivsys.scenarios.loader import validate
 
 #: (mu_alpha stage 1, mu_beta stage 1, mu_alpha stage 2, mu_beta stage 2): grid point with both
 #: modes within 5 % and the thesis's 1.04 / 2.52 rad/unit; robust to +/- 20 % on each value
 CALIBRATED = (3.0, 0.0015, 7.0, 0.003)
+#: the shipped probe (spacecraft-mimo.toml [probe]); item 6 ranks it best of its grid
+PROBE = {"amplitude": 0.07, "shape": "doublet", "pulse_s": 1.0, "period_s": 20.0,
+         "start_s": 0.0, "until_s": 95.0}
 WINDOWS = ("0_50s", "50_100s", "100_150s")
 LONG = {"sampling": {"duration_s": 150.0}, "merit": {"windows": [[0, 50], [50, 100], [100, 150]]}}
 
 
 def variant(name: str, overrides: dict):
-    """The scenario ``name`` with ``{table: {key: value}}`` overrides (None deletes a key)."""
+    """The scenario ``name`` with ``{table: {key: value}}`` overrides (None deletes a key, a
+    table given as None is removed)."""
     d = copy.deepcopy(load_scenario(name).data)
     for table, kv in overrides.items():
+        if kv is None:
+            d.pop(table, None)
+            continue
         for key, value in kv.items():
             if value is None:
                 d.get(table, {}).pop(key, None)
@@ -66,7 +83,8 @@ def summary(result) -> dict:
     dt = 1.0 / result.scenario.data["sampling"]["rate_hz"]
     r = result.y.shape[1]
     freqs = [float(np.max(np.abs(np.angle(np.array([complex(*z) for z in e["identified_poles"]])))
-                     / dt)) for e in result.events if e.get("identified_poles")]
+                     / dt)) for e in result.events if e.get("identified_poles")
+             and e["kind"] == "add-mode"]
     m = result.metrics
     return {"freqs": freqs,
             "sigma_c": [m.get(f"sigma_c_{w}", float("nan")) / np.sqrt(r) for w in WINDOWS],
@@ -150,13 +168,66 @@ def grid():
     rows = []
     for a1, b1, a2, b2 in itertools.product((1.0, 2.0, 3.0), (0.001, 0.0015),
                                             (3.0, 5.0, 7.0), (0.002, 0.003, 0.005)):
-        s = summary(run_scenario(variant("spacecraft-mimo", {"identifier": {
+        s = summary(run_scenario(variant("spacecraft-mimo", {"probe": None, "identifier": {
             "mu_alpha": [a1, 0.0, a2, 0.0], "mu_beta": [b1, b2]}})))
-        ok = (len(s["freqs"]) == 2 and abs(s["freqs"][0] - 1.0) < 0.05
-              and abs(s["freqs"][1] / 2.52 - 1) < 0.05)
-        rows.append(((not s["stable"], not ok, s["sigma_c"][2]), (a1, b1, a2, b2), s))
+        rows.append((rank(s), (a1, b1, a2, b2), s))
     rows.sort(key=lambda r: r[0])
     return rows
+
+
+def modes_ok(s: dict) -> bool:
+    """Both identified modes within 5 % of 1.0 and 2.52 rad/unit (spec 03 section 3.4)."""
+    return (len(s["freqs"]) == 2 and abs(s["freqs"][0] - 1.0) < 0.05
+            and abs(s["freqs"][1] / 2.52 - 1) < 0.05)
+
+
+def rank(s: dict) -> tuple:
+    """Sort key: stable first, then both modes within 5 %, then sigma_c over 100-150."""
+    return (not s["stable"], not modes_ok(s), s["sigma_c"][2])
+
+
+def with_probe(probe: dict, identifier: dict | None = None):
+    """spacecraft-mimo with ``[probe]`` replaced by ``probe`` (and identifier overrides)."""
+    sc = variant("spacecraft-mimo", {"probe": None, "identifier": identifier or {}})
+    d = copy.deepcopy(sc.data)
+    d["probe"] = dict(probe)
+    return validate(d, "spacecraft-mimo (probe variant)")
+
+
+def probe_grid():
+    """Amplitude x pulse length x period of the doublet probe (until 95 s, shipped steps)."""
+    rows = []
+    for a, w, per in itertools.product((0.02, 0.03, 0.05, 0.07, 0.1, 0.15), (0.5, 1.0, 1.5),
+                                       (5.0, 10.0, 20.0)):
+        if per < 2 * w:
+            continue
+        p = dict(PROBE, amplitude=a, pulse_s=w, period_s=per)
+        rows.append((rank(s := summary(run_scenario(with_probe(p)))), (a, w, per), s))
+    rows.sort(key=lambda r: r[0])
+    return rows
+
+
+def probe_step_grid():
+    """The stage step sizes re-tuned with the shipped probe on (scale factors on CALIBRATED)."""
+    rows = []
+    a1, b1, a2, b2 = CALIBRATED
+    for fa, fb1, fb2 in itertools.product((0.7, 1.0, 1.4), (0.5, 1.0, 2.0), (0.5, 1.0, 2.0)):
+        idf = {"mu_alpha": [fa * a1, 0.0, fa * a2, 0.0], "mu_beta": [fb1 * b1, fb2 * b2]}
+        s = summary(run_scenario(with_probe(PROBE, idf)))
+        rows.append((rank(s), (fa, fb1, fb2), s))
+    rows.sort(key=lambda r: r[0])
+    return rows
+
+
+def orthogonal_gain(model, v) -> list:
+    """Per flexible block: |M1 w| / |M1 v| of its first Markov parameter M1 = H Gamma, w the
+    input direction orthogonal to the rigid-body one v (0 when the block sees u along v only)."""
+    w = np.array([v[1], -v[0]])
+    out = []
+    for b in model.blocks[1:]:
+        M1 = np.asarray(b.H) @ np.asarray(b.Gamma)
+        out.append(float(np.linalg.norm(M1 @ w) / np.linalg.norm(M1 @ v)))
+    return out
 
 
 def fmt(s: dict) -> str:
@@ -171,8 +242,10 @@ def main(argv) -> None:
     print("1. rigid-only compensator on the full plant: max|z|, its frequency, e-folding time")
     for k, (z, w, tau) in rigid_only_loops().items():
         print(f"   {k:24s} |z| = {z:.5f} at {w:.3f} rad/unit, e-folding {tau:.1f} units")
-    shipped = run_scenario(load_scenario("spacecraft-mimo"))
-    print("2. inputs of spacecraft-mimo per 50-unit window: corr(u1, u2), singular values, u1/u2")
+    shipped = run_scenario(variant("spacecraft-mimo", {"probe": None}))
+    probed = run_scenario(load_scenario("spacecraft-mimo"))
+    print("2. inputs of spacecraft-mimo without the probe per 50-unit window: corr(u1, u2), "
+          "singular values, u1/u2")
     m = plant_modes(load_scenario("spacecraft-mimo"))
     print(f"   rigid-body input direction b = {np.round(m[0]['b'], 4).tolist()}, "
           f"b1/b2 = {m[0]['b'][0] / m[0]['b'][1]:.4f}")
@@ -193,15 +266,84 @@ def main(argv) -> None:
     e3 = run_scenario(load_scenario("spacecraft-exact-3")).metrics["sigma_c"]
     print(f"   SISO exact-3: {e3:.3f}; SISO IMLMS-3 (100-150): "
           f"{siso.metrics['sigma_c_100_150s']:.3f}")
-    print("5. spacecraft-mimo as shipped:", fmt(summary(shipped)))
+    print("5. spacecraft-mimo without the probe:", fmt(summary(shipped)))
     a1, b1, a2, b2 = CALIBRATED
-    cal = variant("spacecraft-mimo", {"identifier": {"mu_alpha": [a1, 0.0, a2, 0.0],
-                                                     "mu_beta": [b1, b2]}})
+    cal = variant("spacecraft-mimo", {"probe": None, "identifier": {
+        "mu_alpha": [a1, 0.0, a2, 0.0], "mu_beta": [b1, b2]}})
     print(f"   calibrated {CALIBRATED}:", fmt(summary(run_scenario(cal))))
     if "--no-grid" not in argv:
         print("   grid (mu_alpha, mu_beta of stage 1, mu_alpha, mu_beta of stage 2), best 10:")
         for _, p, s in grid()[:10]:
             print(f"   {p}: {fmt(s)}")
+    probe_section(argv, probed, shipped, e3, siso.metrics["sigma_c_100_150s"])
+
+
+def probe_section(argv, probed, plain, siso_exact, siso_imlms) -> None:
+    """Item 6: the known probe input."""
+    print(f"6. known probe input, as shipped {PROBE}:")
+    print("   ", fmt(summary(probed)))
+    print("   events:", [(e["t"], e["kind"]) for e in probed.events])
+    exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics["sigma_c_per_output"]
+    print(f"   MIMO exact {exact:.3f} < IMLMS-built (100-150) "
+          f"{summary(probed)['sigma_c'][2]:.3f}; SISO exact-3 {siso_exact:.3f}, "
+          f"IMLMS-3 {siso_imlms:.3f}")
+    U = np.asarray(probed.u)
+    for k in range(0, U.shape[0], 1000):
+        s = np.linalg.svd(U[k:k + 1000], compute_uv=False)
+        print(f"   inputs {k // 20:3d}-{k // 20 + 50:3d}: corr(u1, u2) "
+              f"{np.corrcoef(U[k:k + 1000].T)[0, 1]:.4f}, sv {s[0]:.3g} / {s[1]:.3g}")
+    v = np.asarray(plant_modes(load_scenario("spacecraft-mimo"))[0]["b"], float)
+    v /= np.linalg.norm(v)
+    w = np.array([v[1], -v[0]])
+    pr = np.zeros_like(U)
+    sch = probe_schedule(PROBE, 2, 0.05)
+    for k in range(U.shape[0]):
+        pk = probe_value(sch, k)
+        if pk is not None:
+            pr[k] = pk
+    act = slice(0, sch["until_k"])
+    uc = U[act] - pr[act]
+    pw, pv = np.mean((pr[act] @ w) ** 2), np.mean((uc @ v) ** 2)
+    print(f"   0-{PROBE['until_s']:g} s: RMS of the probe along w {np.sqrt(pw):.4f}, of the "
+          f"compensator's u along v {np.sqrt(pv):.3f} (power ratio {pw / pv:.2e})")
+    ex = initial_model(variant("spacecraft-mimo-exact",
+                               {"compensator": {"model_modes": [1, 2, 3]}}))
+    for tag, sc in (("no probe", variant("spacecraft-mimo", {"probe": None})),
+                    ("probe", load_scenario("spacecraft-mimo"))):
+        sim = prepare_closed_loop(sc, 1)
+        sim.run()
+        g = orthogonal_gain(sim.controller.model, v)
+        print(f"   |M1 w| / |M1 v| of the identified blocks ({tag}): "
+              + ", ".join(f"{x:.3f}" for x in g))
+    print("   exact blocks (modes 2, 3): "
+          + ", ".join(f"{x:.3f}" for x in orthogonal_gain(ex, v)))
+    mub = CALIBRATED[1]
+    print(f"   LMS time constant of the numerator along w, 1 / (2 mu_beta P_w) (stage 1, "
+          f"mu_beta = {mub}): {1.0 / (2 * mub * pw) * 0.05:.0f} units; P_w for 50 units: "
+          f"{1.0 / (2 * mub * 1000):.2f} (probe RMS along w {np.sqrt(1.0 / (2 * mub * 1000)):.2f})")
+    print("   large probes (doublets of 1 s, period 2 s = back to back, or 20 s):")
+    for a, per in itertools.product((0.2, 0.3, 0.5), (2.0, 20.0)):
+        s = summary(run_scenario(with_probe(dict(PROBE, amplitude=a, period_s=per))))
+        print(f"   amplitude {a}, period {per:g}: {fmt(s)}")
+    if "--no-grid" in argv:
+        return
+    print("   grid (amplitude, pulse_s, period_s; until 95 s, shipped step sizes), best 10:")
+    for _, p, s in probe_grid()[:10]:
+        print(f"   {p}: {fmt(s)}")
+    print("   switch-off time until_s:")
+    for until in (85.0, 90.0, 95.0, 100.0):
+        s = summary(run_scenario(with_probe(dict(PROBE, until_s=until))))
+        print(f"   {until:5.1f}: {fmt(s)}")
+    print("   stage step sizes re-tuned with the probe (factor on mu_alpha both stages, mu_beta "
+          "stage 1, mu_beta stage 2), best 5:")
+    for _, p, s in probe_step_grid()[:5]:
+        print(f"   {p}: {fmt(s)}")
+    print("   robustness of the shipped probe, +/- 20 % on amplitude and period:")
+    for fa, fp in itertools.product((0.8, 1.0, 1.2), (0.8, 1.0, 1.2)):
+        p = dict(PROBE, amplitude=fa * PROBE["amplitude"], period_s=fp * PROBE["period_s"])
+        s = summary(run_scenario(with_probe(p)))
+        print(f"   x{fa:.1f} amplitude, x{fp:.1f} period: {fmt(s)}")
+    print("   without the probe, as item 5:", fmt(summary(plain)))
 
 
 if __name__ == "__main__":

@@ -20,6 +20,14 @@ Model updates (``[adaptive] update``):
   denominator; the mode is split off by partial fractions, realized alone and appended as a
   modal block (possibly classified as sensor noise).
 * ``"realize"`` (the LMS comparison of VI-B): the whole identified model is realized.
+
+Known probe input (``[probe]``, off by default): a deterministic excitation the controller adds
+to the compensator's control, pulses or doublets on one input at a time, alternating between the
+inputs, during a time window (:func:`probe_schedule`, :func:`probe_value`). The applied control
+``u = u_comp + probe`` is what the Kalman estimator and the identifier see, so a MIMO identifier
+is excited along input directions the compensator alone never takes (section VI-B MIMO: the
+rigid-only compensator drives both actuators along the rank-1 rigid-body input matrix). Its start
+and stop are events in the run record.
 """
 
 from __future__ import annotations
@@ -47,7 +55,7 @@ from equivsys.supervise.merit import MeritTracker
 from equivsys.supervise.model_building import model_building_decision
 from equivsys.supervise.restructure import restructure_decision
 
-__all__ = ["AdaptiveController"]
+__all__ = ["AdaptiveController", "probe_schedule", "probe_value"]
 
 
 def _poles_json(p) -> list[list[float]]:
@@ -84,6 +92,9 @@ class AdaptiveController:
     imlms_options : dict, optional
         Options for the IMLMS restarted after each added mode (``p``, ``mu_alpha``,
         ``mu_beta``, ``alpha0``, ``y_scale``, ``u_scale``).
+    probe : dict, optional
+        Known probe input (keys of :func:`probe_schedule`: ``amplitude``, ``shape``,
+        ``pulse_s``, ``period_s``, ``start_s``, ``until_s``); None or a zero amplitude: off.
 
     Examples
     --------
@@ -95,15 +106,23 @@ class AdaptiveController:
 
     #: Not part of the saved state (see :mod:`equivsys.state`).
     _transient_attrs = ("_sim",)
+    #: Defaults for state files written before the probe existed.
+    probe = None
+    _probe_on = False
+    _probe_done = False
 
     def __init__(self, model: ModalModel, compensator: Compensator, identifier,
                  supervisor: SupervisorConfig, design: dict, dt: float, y_amp: float = 1.0, *,
                  update: str = "gamma", merit_normalization: str = "y_amp",
-                 numerator: str = "adaptive", window=(400, 1000), imlms_options=None):
+                 numerator: str = "adaptive", window=(400, 1000), imlms_options=None,
+                 probe=None):
         if update not in ("gamma", "increment", "realize"):
             raise ValueError(f"update: expected gamma, increment or realize, got {update!r}")
         if numerator not in ("adaptive", "batch-ls"):
             raise ValueError(f"numerator: expected adaptive or batch-ls, got {numerator!r}")
+        probe = probe_schedule(probe, compensator.m, dt)
+        if probe is not None:
+            self.probe = probe
         self.model = model
         self.compensator = compensator
         self.identifier = identifier
@@ -231,6 +250,8 @@ class AdaptiveController:
         t = self.k * self.dt
         y_model = comp.y_pred
         u = comp.control(y_com)
+        if self.probe is not None and not self._probe_done:
+            u = self._add_probe(t, u)
         if np.all(np.isfinite(y)):
             self._ymax = max(self._ymax, float(np.max(np.abs(y))))
             self._umax = max(self._umax, float(np.max(np.abs(u))))
@@ -269,6 +290,76 @@ class AdaptiveController:
             self._decide(t)
         self.k += 1
         return u
+
+    # -- known probe input ------------------------------------------------------------------------
+    def _add_probe(self, t: float, u) -> np.ndarray:
+        """``u`` plus the probe of sample ``k``; records the probe's start and stop."""
+        p = probe_value(self.probe, self.k)
+        on = p is not None
+        if on != self._probe_on:
+            pr = self.probe
+            if on:
+                rule = (f"probe schedule: {pr['shape']}s of {pr['pulse_s']:g} s every "
+                        f"{pr['period_s']:g} s, inputs in turn, amplitude "
+                        f"{np.round(pr['amplitude'], 6).tolist()}")
+            else:
+                rule = f"probe schedule: until_s = {pr['until_s']:g}"
+            self.events.append({"t": t, "k": self.k, "kind": "probe-start" if on
+                                else "probe-stop", "rule": rule})
+            self._probe_on = on
+            self._probe_done = not on
+        return u + p if on else u
+
+    def set_probe(self, probe) -> None:
+        """Replace (or, with None, switch off) the known probe input from the next sample.
+
+        The schedule's times are controller time (``k dt`` since the first sample). Invalid
+        settings raise ``ValueError`` naming the key, and leave the controller untouched.
+        Switching a running probe off records a ``probe-stop`` event at the next sample.
+
+        Parameters
+        ----------
+        probe : dict or None
+            As the ``probe`` argument of the constructor (:func:`probe_schedule`).
+
+        Examples
+        --------
+        >>> from equivsys.scenarios import load_scenario
+        >>> ctl = AdaptiveController.from_config(load_scenario("spacecraft-model-building"))
+        >>> ctl.set_probe({"amplitude": 0.1, "pulse_s": 1.0, "period_s": 2.0, "until_s": 0.1})
+        >>> u = [ctl.step([0.0], [0.0]) for _ in range(3)]
+        >>> [(e["kind"], e["k"]) for e in ctl.events]
+        [('probe-start', 0), ('probe-stop', 2)]
+        >>> ctl.set_probe({"amplitude": -1.0})
+        Traceback (most recent call last):
+        ...
+        ValueError: probe.amplitude: expected a number >= 0, got -1.0
+        """
+        new = probe_schedule(probe, self.compensator.m, self.dt)
+        if new is None:
+            # keep the old schedule only to record its stop at the next sample
+            if self.probe is not None and self._probe_on:
+                self.probe = dict(self.probe, until_k=self.k, until_s=self.k * self.dt)
+            else:
+                self.probe, self._probe_done = None, False
+            return
+        self.probe, self._probe_done = new, False
+
+    @property
+    def probe_finished(self) -> bool:
+        """True when no probe is configured, or its schedule has ended (stop recorded).
+
+        The compiled loop (:func:`equivsys.sim.compiled.supported`) runs only then; while a
+        probe may still act the samples run through :meth:`step`.
+
+        Examples
+        --------
+        >>> from equivsys.scenarios import load_scenario
+        >>> ctl = AdaptiveController.from_config(load_scenario("spacecraft-model-building"))
+        >>> ctl.probe_finished
+        True
+        """
+        return self.probe is None or self._probe_done
 
     def run_until(self, k_stop: int, plant, command, *, sensor=None, excitation=None):
         """Run the closed loop with ``plant`` up to sample ``k_stop`` on the compiled path.
@@ -660,3 +751,153 @@ def stage_value(value, stage: int, p: int):
     k = min(stage, a.size // p - 1)
     out = a[k * p:(k + 1) * p]
     return float(out[0]) if p == 1 else out
+
+
+#: Probe pulse shapes: one pulse of ``+a``, or a doublet ``+a`` then ``-a`` (zero mean, no net
+#: impulse: a rigid body is moved but not set drifting).
+PROBE_SHAPES = ("doublet", "pulse")
+_PROBE_KEYS = ("amplitude", "shape", "pulse_s", "period_s", "start_s", "until_s")
+
+
+def _probe_number(cfg, key, default, lo, strict, what):
+    v = cfg.get(key, default)
+    ok = (isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+          and bool(np.isfinite(v)) and (v > lo if strict else v >= lo))
+    if not ok:
+        raise ValueError(f"probe.{key}: expected {what}, got {v!r}")
+    return float(v)
+
+
+def probe_schedule(probe, m: int, dt: float) -> dict | None:
+    """Validate a probe configuration and convert its times to sample counts.
+
+    Pulse ``i`` (``i = 0, 1, ...``, one every ``period_s`` from ``start_s``) goes to input
+    ``i mod m`` alone, with that input's amplitude: a ``"pulse"`` of ``+a`` for ``pulse_s``,
+    or a ``"doublet"`` of ``+a`` for ``pulse_s`` then ``-a`` for ``pulse_s``. The probe acts
+    from ``start_s`` up to (not including) ``until_s``. Times are rounded to whole samples.
+
+    Parameters
+    ----------
+    probe : dict or None
+        ``amplitude`` (number, or one number per input, >= 0; default 0 = off), ``shape``
+        (``"doublet"``, default, or ``"pulse"``), ``pulse_s`` (> 0, at least one sample;
+        default 1.0), ``period_s`` (time between pulse starts, at least one pulse (doublet:
+        two) long; default 10.0), ``start_s`` (>= 0, default 0.0), ``until_s`` (> start_s,
+        default: never stops).
+    m : int
+        Number of inputs.
+    dt : float
+        Sample period, s.
+
+    Returns
+    -------
+    dict or None
+        The schedule (the values above plus ``pulse_n``, ``period_n``, ``start_k`` and
+        ``until_k`` in samples, ``until_k = -1`` for never), or None when the probe is off.
+
+    Raises
+    ------
+    ValueError
+        A bad value; the message names the key (``probe.<key>``) and what was expected.
+
+    Examples
+    --------
+    >>> s = probe_schedule({"amplitude": [0.1, 0.2], "pulse_s": 1.0, "period_s": 5.0,
+    ...                     "until_s": 20.0}, 2, 0.05)
+    >>> s["pulse_n"], s["period_n"], s["start_k"], s["until_k"]
+    (20, 100, 0, 400)
+    >>> probe_schedule({"amplitude": 0.0}, 2, 0.05) is None
+    True
+    >>> probe_schedule({"amplitude": 0.1, "pulse_s": 3.0, "period_s": 5.0}, 1, 0.05)
+    Traceback (most recent call last):
+    ...
+    ValueError: probe.period_s: expected >= 6 s (two pulse_s: a doublet), got 5.0
+    """
+    if probe is None:
+        return None
+    if not isinstance(probe, dict):
+        raise ValueError(f"probe: expected a table (dict) of {', '.join(_PROBE_KEYS)}, "
+                         f"got {type(probe).__name__}")
+    for key in probe:
+        if key not in _PROBE_KEYS:
+            raise ValueError(f"probe.{key}: unknown key (expected one of "
+                             f"{', '.join(_PROBE_KEYS)})")
+    a = probe.get("amplitude", 0.0)
+    try:
+        amp = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        amp = np.array([np.nan])
+    if amp.ndim == 0:
+        amp = np.full(m, float(amp))
+    if (isinstance(a, bool) or amp.shape != (m,) or not np.all(np.isfinite(amp))
+            or np.any(amp < 0)):
+        what = "a number >= 0" + (f" or {m} numbers >= 0 (one per input)" if m > 1 else "")
+        raise ValueError(f"probe.amplitude: expected {what}, got {a!r}")
+    shape = probe.get("shape", "doublet")
+    if shape not in PROBE_SHAPES:
+        raise ValueError(f"probe.shape: expected one of {', '.join(PROBE_SHAPES)}, "
+                         f"got {shape!r}")
+    pulse_s = _probe_number(probe, "pulse_s", 1.0, 0.0, True, "a number > 0, s")
+    period_s = _probe_number(probe, "period_s", 10.0, 0.0, True, "a number > 0, s")
+    start_s = _probe_number(probe, "start_s", 0.0, 0.0, False, "a number >= 0, s")
+    until = probe.get("until_s")
+    until_s = (float("inf") if until is None else
+               _probe_number(probe, "until_s", None, start_s, True, f"a number > start_s "
+                             f"= {start_s:g}, s"))
+    pulse_n = int(round(pulse_s / dt))
+    if pulse_n < 1:
+        raise ValueError(f"probe.pulse_s: expected at least one sample period ({dt:g} s), "
+                         f"got {pulse_s!r}")
+    per_pulse = 2 if shape == "doublet" else 1
+    period_n = int(round(period_s / dt))
+    if period_n < per_pulse * pulse_n:
+        what = "two pulse_s: a doublet" if per_pulse == 2 else "pulse_s"
+        raise ValueError(f"probe.period_s: expected >= {per_pulse * pulse_s:g} s ({what}), "
+                         f"got {period_s!r}")
+    start_k = int(round(start_s / dt))
+    until_k = -1 if until is None else int(round(until_s / dt))
+    if until_k != -1 and until_k <= start_k:
+        raise ValueError(f"probe.until_s: expected at least one sample after start_s "
+                         f"= {start_s:g}, got {until_s!r}")
+    if not np.any(amp > 0):
+        return None
+    return {"amplitude": amp, "shape": shape, "pulse_s": pulse_s, "period_s": period_s,
+            "start_s": start_s, "until_s": until_s, "pulse_n": pulse_n, "period_n": period_n,
+            "start_k": start_k, "until_k": until_k}
+
+
+def probe_value(schedule: dict | None, k: int) -> np.ndarray | None:
+    """The probe added to the control at sample ``k``.
+
+    Parameters
+    ----------
+    schedule : dict or None
+        From :func:`probe_schedule`.
+    k : int
+        Sample index (controller time ``k dt``).
+
+    Returns
+    -------
+    ndarray, shape (m,), or None
+        The probe (zero between pulses) while the schedule is on; None outside it.
+
+    Examples
+    --------
+    >>> s = probe_schedule({"amplitude": 0.5, "pulse_s": 0.1, "period_s": 0.4}, 2, 0.1)
+    >>> [probe_value(s, k).tolist() for k in range(6)]
+    [[0.5, 0.0], [-0.5, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.5], [0.0, -0.5]]
+    """
+    if schedule is None:
+        return None
+    j = k - schedule["start_k"]
+    if j < 0 or 0 <= schedule["until_k"] <= k:
+        return None
+    amp = schedule["amplitude"]
+    out = np.zeros(amp.size)
+    n, phase = divmod(j, schedule["period_n"])
+    i = n % amp.size
+    if phase < schedule["pulse_n"]:
+        out[i] = amp[i]
+    elif schedule["shape"] == "doublet" and phase < 2 * schedule["pulse_n"]:
+        out[i] = -amp[i]
+    return out

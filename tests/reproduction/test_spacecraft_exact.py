@@ -58,29 +58,43 @@ def _mimo_summary(result):
                    for w in ("0_50s", "50_100s", "100_150s")]
 
 
+def _without_probe():
+    """spacecraft-mimo with its [probe] table removed (the diagnosis of docs/chapter6.md)."""
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d.pop("probe")
+    return validate(d, "spacecraft-mimo without the probe")
+
+
 def test_vi_b_mimo_imlms_built_pinned(runs):
-    """Spec 03 section 3.5 (thesis: exact .038 < IMLMS-built .051, both below SISO): exact <
-    IMLMS holds; "below the SISO values" is not reached. Compared as Table 6.1's IMLMS-3 column
-    (benchmarks/calibrate_mimo.py, docs/chapter6.md): per-output sigma_c over 100-150 .265
-    against SISO IMLMS-3 .151 and exact-3 .147; modes 1.036 and 2.533 rad/unit with the
-    calibrated stage step sizes (thesis 1.04, 2.52)."""
+    """Spec 03 section 3.5 (thesis: exact .038 < IMLMS-built .051, both below SISO): with the
+    known probe input (doublets of .07, 1 s, every 20 s, inputs in turn, 0-95 s) exact <
+    IMLMS holds; "below the SISO values" is not reached. Compared as Table 6.1's IMLMS-3
+    column (benchmarks/calibrate_mimo.py item 6, docs/chapter6.md): per-output sigma_c over
+    100-150 .189 (without the probe .265) against SISO IMLMS-3 .151 and exact-3 .147; modes
+    1.036 and 2.535 rad/unit (thesis 1.04, 2.52)."""
     res = run_scenario(load_scenario("spacecraft-mimo"))
     imlms = res.metrics
     exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     freqs, s = _mimo_summary(res)
     assert imlms["closed_loop_stable"]
     assert exact["sigma_c_per_output"] < s[2]
-    assert freqs == pytest.approx([1.036, 2.533], abs=0.005)  # thesis 1.04, 2.52
-    assert s[2] == pytest.approx(0.265, abs=0.01)  # thesis .051 (SISO IMLMS-3 here .151)
-    assert imlms["sigma_c_per_output"] == pytest.approx(0.241, abs=0.01)  # whole run, 0-150
+    assert freqs == pytest.approx([1.036, 2.535], abs=0.005)  # thesis 1.04, 2.52
+    assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05
+    assert s[2] == pytest.approx(0.189, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert s[2] > runs[3].metrics["sigma_c_per_output"]  # not below SISO: not reproduced
+    assert imlms["sigma_c_per_output"] == pytest.approx(0.185, abs=0.005)  # whole run 0-150
+    plain = _mimo_summary(run_scenario(_without_probe()))
+    assert plain[0] == pytest.approx([1.036, 2.533], abs=0.005)
+    assert plain[1][2] == pytest.approx(0.265, abs=0.01)  # the probe's gain: .265 -> .189
 
 
 def test_vi_b_mimo_imlms_inputs_collinear():
-    """Why the IMLMS-built MIMO loop cannot match the exact one (spec 03 section 3.5): the
-    rigid-only compensator drives both actuators in the ratio of the rigid-body input matrix
-    (b1 / b2 = m2 / m3 = .254); the numerator updates lie along past inputs, so every identified
-    block, and every redesign, keeps u along that direction for the whole run."""
-    res = run_scenario(load_scenario("spacecraft-mimo"))
+    """Why the IMLMS-built MIMO loop cannot match the exact one (spec 03 section 3.5): without
+    the probe the rigid-only compensator drives both actuators in the ratio of the rigid-body
+    input matrix (b1 / b2 = m2 / m3 = .254); the numerator updates lie along past inputs, so
+    every identified block, and every redesign, keeps u along that direction for the whole
+    run."""
+    res = run_scenario(_without_probe())
     b = plant_modes(res.scenario)[0]["b"]
     U = np.asarray(res.u)
     for k in (0, 1000, 2000):
@@ -89,6 +103,38 @@ def test_vi_b_mimo_imlms_inputs_collinear():
         big = np.abs(U[k:k + 1000, 1]) > 1e-6
         assert np.median(U[k:k + 1000, 0][big] / U[k:k + 1000, 1][big]) == pytest.approx(
             b[0] / b[1], rel=1e-6)
+
+
+def test_vi_b_mimo_probe_breaks_input_but_not_model_collinearity():
+    """Section VI-B MIMO with the known probe (spec 03 section 3.5, "pulsing both inputs"):
+    the applied inputs leave the rigid-body direction v (second singular value .02 of the
+    first over 0-50), but the probe's power orthogonal to v is 3e-4 of the compensator's along
+    v, so the LMS numerator (eq 2.40) learns almost nothing orthogonal to v: the identified
+    blocks' first Markov parameters have |M1 w| / |M1 v| < .01 (exact model: .563 and 15.2;
+    benchmarks/calibrate_mimo.py item 6)."""
+    from equivsys.scenarios.adaptive import initial_model
+    from equivsys.scenarios.closed_loop import prepare_closed_loop
+
+    sc = load_scenario("spacecraft-mimo")
+    v = np.asarray(plant_modes(sc)[0]["b"], float)
+    v /= np.linalg.norm(v)
+    w = np.array([v[1], -v[0]])
+
+    def ratios(model):
+        out = []
+        for blk in model.blocks[1:]:
+            M1 = np.asarray(blk.H) @ np.asarray(blk.Gamma)
+            out.append(np.linalg.norm(M1 @ w) / np.linalg.norm(M1 @ v))
+        return out
+
+    sim = prepare_closed_loop(sc, 1)
+    sim.run()
+    U = np.asarray(sim.record.u)
+    s = np.linalg.svd(U[:1000], compute_uv=False)
+    assert s[1] / s[0] == pytest.approx(0.0203, abs=0.002)
+    assert max(ratios(sim.controller.model)) < 0.01
+    ex = initial_model(load_scenario("spacecraft-mimo-exact"))  # modes 1, 2, 3 exact
+    assert ratios(ex) == pytest.approx([0.563, 15.234], abs=0.002)
 
 
 def test_vi_b_mimo_ceiling_along_rigid_direction(runs):

@@ -1,9 +1,10 @@
 """Adaptive closed-loop scenarios: an :class:`~equivsys.AdaptiveController` from a scenario.
 
 The scenario's ``[adaptive]`` table says how models are updated, ``[supervisor]`` holds the
-thresholds of :class:`~equivsys.supervise.config.SupervisorConfig`, ``[identifier]`` the filter
-and ``[design]`` the weights; the initial compensator and the known part of the model come from
-``[compensator]`` (published gains or a design on ``model_modes``).
+thresholds of :class:`~equivsys.supervise.config.SupervisorConfig`, ``[identifier]`` the filter,
+``[design]`` the weights and ``[probe]`` an optional known probe input
+(:func:`~equivsys.controller.probe_schedule`); the initial compensator and the known part of
+the model come from ``[compensator]`` (published gains or a design on ``model_modes``).
 """
 
 from __future__ import annotations
@@ -129,12 +130,18 @@ def controller_from_scenario(scenario) -> AdaptiveController:
     mcfg = d.get("merit", {})
     imlms_opts = {k: idf[k] for k in ("p", "mu_alpha", "mu_beta", "alpha0", "y_scale",
                                       "u_scale", "normalization", "guard") if k in idf}
-    return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
-                              update=update, merit_normalization=mcfg.get("normalization",
-                                                                          "y_amp"),
-                              numerator=ad.get("numerator", "adaptive"),
-                              window=(ad.get("window_min", 400), ad.get("window_max", 1000)),
-                              imlms_options=imlms_opts)
+    try:
+        return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
+                                  update=update, merit_normalization=mcfg.get("normalization",
+                                                                              "y_amp"),
+                                  numerator=ad.get("numerator", "adaptive"),
+                                  window=(ad.get("window_min", 400),
+                                          ad.get("window_max", 1000)),
+                                  imlms_options=imlms_opts, probe=d.get("probe"))
+    except ValueError as exc:
+        if str(exc).startswith("probe"):
+            raise ScenarioError(f"{src}: {exc}") from exc
+        raise
 
 
 def run_adaptive(scenario: Scenario, seed: int, progress=None):

@@ -338,6 +338,9 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None, *,
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     seed = int(scenario.data.get("seed", 0) if seed is None else seed)
+    if "probe" in scenario.data and "supervisor" not in scenario.data:
+        raise ScenarioError(f"{scenario.source}: probe: only an adaptive controller "
+                            f"([supervisor]) adds a probe input")
     if scenario.data["kind"] == "closed-loop":
         from equivsys.scenarios.closed_loop import prepare_closed_loop
 

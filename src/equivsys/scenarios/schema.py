@@ -253,6 +253,26 @@ SCHEMA: dict[str, Key | Table] = {
         },
         doc="how the adaptive controller updates its model",
     ),
+    "probe": Table(
+        {
+            "amplitude": Key("number-or-vector", nonneg=True,
+                             doc="pulse height, one number or one per input (0, the default: "
+                                 "no probe)"),
+            "shape": Key("str", choices=("doublet", "pulse"),
+                         doc="+a then -a for pulse_s each (default), or +a for pulse_s"),
+            "pulse_s": Key("float", positive=True,
+                           doc="length of one pulse (of each half of a doublet), s; default 1"),
+            "period_s": Key("float", positive=True,
+                            doc="time between pulse starts, s (default 10); pulse i goes to "
+                                "input i mod m alone"),
+            "start_s": Key("float", nonneg=True, doc="probe on from this time, s (default 0)"),
+            "until_s": Key("float", positive=True,
+                           doc="probe off from this time, s (default: never), e.g. when model "
+                               "building is done"),
+        },
+        doc="known probe input added by the adaptive controller to its control (the estimator "
+            "and the identifier see it; off by default; VI-B MIMO)",
+    ),
     "supervisor": Table(
         {
             "logic": Key("str", required=True, choices=("restructure", "model-building", "none"),

@@ -121,6 +121,8 @@ def supported(sim) -> bool:
     if isinstance(c, AdaptiveController):
         if c.cfg.protect or _identifier(c) is None:
             return False
+        if not c.probe_finished:  # a known probe input still to come: per sample
+            return False
         if c.merit.y_amp != c.merit.y_amp:  # pragma: no cover - NaN guard
             return False
         return True

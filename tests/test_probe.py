@@ -1,0 +1,226 @@
+"""Known probe input of the AdaptiveController (section VI-B MIMO, spec 03 section 3.5: the
+thesis "pulses both inputs for both outputs"; the compensator alone drives both actuators along
+the rank-1 rigid-body input matrix). The probe is a deterministic doublet/pulse train on one
+input at a time, added to the compensator's u; the estimator and the identifier see the applied
+u; its start and stop are events; it is part of the saved state; the compiled loop leaves it to
+the per-sample path."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from equivsys import AdaptiveController
+from equivsys.controller import probe_schedule, probe_value
+from equivsys.scenarios import ScenarioError, load_scenario, run_scenario, validate
+from equivsys.scenarios.closed_loop import build_command, continuous_plant, prepare_closed_loop
+from equivsys.sim import compiled
+from equivsys.sim.plants import Plant
+from equivsys.sim.signals import sample_times
+
+DT = 0.05
+
+
+def scenario(probe=None, drop=False, **sampling):
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    if drop:
+        d.pop("probe")
+    if probe is not None:
+        d["probe"] = probe
+    d["sampling"].update(sampling)
+    return validate(d, "spacecraft-mimo (test)")
+
+
+# -- schedule -------------------------------------------------------------------------------
+
+def test_spec_03_3_5_doublets_alternate_between_inputs():
+    """Spec 03 section 3.5 (both inputs pulsed): pulse i goes to input i mod m alone, +a then
+    -a for pulse_s each, one every period_s, from start_s until until_s (excluded)."""
+    s = probe_schedule({"amplitude": [0.1, 0.2], "pulse_s": 0.1, "period_s": 0.5,
+                        "start_s": 0.2, "until_s": 1.5}, 2, 0.1)
+    got = [probe_value(s, k) for k in range(17)]
+    assert got[0] is None and got[1] is None  # before start_s
+    on = np.array([g for g in got[2:15]])
+    expect = np.zeros((13, 2))
+    expect[0, 0], expect[1, 0] = 0.1, -0.1  # pulse 0: input 1
+    expect[5, 1], expect[6, 1] = 0.2, -0.2  # pulse 1: input 2
+    expect[10, 0], expect[11, 0] = 0.1, -0.1  # pulse 2: input 1 again
+    assert np.array_equal(on, expect)
+    assert got[15] is None and got[16] is None  # from until_s on
+
+
+def test_spec_03_3_5_single_pulse_shape_and_never_ending_schedule():
+    """Spec 03 section 3.5: the "pulse" shape is +a for pulse_s; without until_s the probe
+    never stops; a zero amplitude means no probe."""
+    s = probe_schedule({"amplitude": 0.3, "shape": "pulse", "pulse_s": 0.2, "period_s": 0.3},
+                       1, 0.1)
+    assert [float(probe_value(s, k)[0]) for k in range(6)] == [0.3, 0.3, 0.0, 0.3, 0.3, 0.0]
+    assert probe_value(s, 10**6) is not None and s["until_k"] == -1
+    assert probe_schedule({"amplitude": 0.0, "pulse_s": 0.2}, 2, 0.1) is None
+    assert probe_schedule(None, 2, 0.1) is None
+
+
+@pytest.mark.parametrize("probe, match", [
+    ({"amplitude": -0.1}, r"probe\.amplitude: expected a number >= 0 or 2 numbers"),
+    ({"amplitude": [0.1, 0.2, 0.3]}, r"probe\.amplitude: expected .* \(one per input\)"),
+    ({"amplitude": "big"}, r"probe\.amplitude"),
+    ({"amplitude": 0.1, "shape": "sine"}, r"probe\.shape: expected one of doublet, pulse"),
+    ({"amplitude": 0.1, "pulse_s": 0.0}, r"probe\.pulse_s: expected a number > 0"),
+    ({"amplitude": 0.1, "pulse_s": 0.01}, r"probe\.pulse_s: expected at least one sample"),
+    ({"amplitude": 0.1, "pulse_s": 1.0, "period_s": 1.5},
+     r"probe\.period_s: expected >= 2 s \(two pulse_s: a doublet\)"),
+    ({"amplitude": 0.1, "shape": "pulse", "pulse_s": 1.0, "period_s": 0.5},
+     r"probe\.period_s: expected >= 1 s \(pulse_s\)"),
+    ({"amplitude": 0.1, "start_s": -1.0}, r"probe\.start_s: expected a number >= 0"),
+    ({"amplitude": 0.1, "start_s": 5.0, "until_s": 5.0},
+     r"probe\.until_s: expected a number > start_s = 5"),
+    ({"amplitude": 0.1, "until_s": True}, r"probe\.until_s"),
+    ({"amplitude": 0.1, "every": 2.0}, r"probe\.every: unknown key"),
+    ([0.1], r"probe: expected a table"),
+])
+def test_spec_03_3_5_bad_probe_settings_name_the_key(probe, match):
+    """Project standard: a bad probe setting is a ValueError naming ``probe.<key>`` and what
+    was expected; set_probe leaves the controller untouched."""
+    with pytest.raises(ValueError, match=match):
+        probe_schedule(probe, 2, DT)
+    ctl = AdaptiveController.from_config(load_scenario("spacecraft-mimo"))
+    before = copy.deepcopy(ctl.probe)
+    with pytest.raises(ValueError, match=match):
+        ctl.set_probe(probe)
+    assert ctl.probe.keys() == before.keys()
+    assert all(np.array_equal(ctl.probe[k], before[k]) for k in before)
+
+
+def test_spec_03_3_5_scenario_errors_name_file_and_key():
+    """Scenario files: the schema checks types and signs, the controller the rest; both errors
+    name the file and the key. A probe needs an adaptive controller."""
+    with pytest.raises(ScenarioError, match=r"probe\.amplitude"):
+        scenario({"amplitude": -1.0})
+    with pytest.raises(ScenarioError, match=r"probe\.shape"):
+        scenario({"amplitude": 0.1, "shape": "square"})
+    sc = scenario({"amplitude": 0.1, "pulse_s": 2.0, "period_s": 3.0})
+    with pytest.raises(ScenarioError, match=r"spacecraft-mimo \(test\): probe\.period_s"):
+        AdaptiveController.from_config(sc)
+    d = copy.deepcopy(load_scenario("spacecraft-mimo-exact").data)
+    d["probe"] = {"amplitude": 0.1}
+    with pytest.raises(ScenarioError, match=r"probe: only an adaptive controller"):
+        run_scenario(validate(d, "fixed"))
+
+
+# -- the controller --------------------------------------------------------------------------
+
+def test_spec_03_3_5_identifier_and_estimator_see_the_applied_u():
+    """The identifier and the Kalman estimator are given u = u_comp + probe (the probe is
+    known to the controller), and step returns that u."""
+    sc = load_scenario("spacecraft-mimo")
+    ctl = AdaptiveController.from_config(sc)
+    seen = {"comp": [], "est": [], "ident": []}
+    comp, ident = ctl.compensator, ctl.identifier
+    control, update, iupdate = comp.control, comp.update, ident.update
+    comp.control = lambda yc: seen["comp"].append(control(yc).copy()) or seen["comp"][-1]
+    comp.update = lambda y, u: seen["est"].append(np.array(u)) or update(y, u)
+    ident.update = lambda y, u: seen["ident"].append(np.array(u)) or iupdate(y, u)
+    plant = Plant(continuous_plant(sc), DT)
+    cmd = build_command(sc, sample_times(20.0, 150.0), 2)
+    out = []
+    for k in range(500):
+        u = ctl.step(plant.output(), cmd[k])
+        out.append(u.copy())
+        plant.step(u)
+    out = np.array(out)
+    probe = np.array([probe_value(ctl.probe, k) for k in range(500)])
+    assert np.abs(probe).max() == 0.07
+    assert np.array_equal(out, np.array(seen["comp"]) + probe)
+    assert np.array_equal(np.array(seen["est"]), out)
+    assert np.array_equal(np.array(seen["ident"]), out)
+
+
+def test_spec_03_3_5_probe_start_and_stop_are_events_and_inputs_not_collinear():
+    """Section VI-B MIMO: the shipped probe runs 0-95 s (events probe-start at 0, probe-stop
+    at 95), the applied inputs are no longer collinear while it runs, and from 95 s on the
+    control is the compensator's alone."""
+    res = run_scenario(load_scenario("spacecraft-mimo"))
+    ev = [(e["t"], e["kind"]) for e in res.events if e["kind"].startswith("probe")]
+    assert ev == [(0.0, "probe-start"), (95.0, "probe-stop")]
+    U = np.asarray(res.u)
+    s = np.linalg.svd(U[:1000], compute_uv=False)
+    assert s[1] > 1e-3 * s[0]
+    base = run_scenario(scenario(drop=True))
+    assert not np.array_equal(U[:1900], np.asarray(base.u)[:1900])
+
+
+def test_set_probe_switches_on_and_off_with_events():
+    """set_probe(None) on a running probe stops it at the next sample (probe-stop event)."""
+    ctl = AdaptiveController.from_config(scenario(drop=True))
+    assert ctl.probe is None and ctl.probe_finished
+    ctl.set_probe({"amplitude": 0.05, "pulse_s": 0.5, "period_s": 2.0})
+    assert not ctl.probe_finished
+    for _ in range(3):
+        ctl.step([0.0, 0.0], [0.0, 0.0])
+    ctl.set_probe(None)
+    for _ in range(2):
+        ctl.step([0.0, 0.0], [0.0, 0.0])
+    assert [(e["kind"], e["k"]) for e in ctl.events] == [("probe-start", 0), ("probe-stop", 3)]
+    assert ctl.probe_finished
+
+
+def test_spec_03_3_5_probe_is_saved_and_resumed_bit_identically(tmp_path):
+    """The probe schedule and its on/off flag are part of the controller's saved state: a run
+    saved and reloaded while the probe acts, and one saved after it stopped, continue bit for
+    bit (issue 9 checkpoint standard)."""
+    sc = load_scenario("spacecraft-mimo")
+    cmd = build_command(sc, sample_times(20.0, 150.0), 2)
+
+    def drive(stop=None, n=2100):
+        plant = Plant(continuous_plant(sc), DT)
+        ctl = AdaptiveController.from_config(sc)
+        us = []
+        for k in range(n):
+            if k == stop:
+                ctl.save_state(tmp_path / "c")
+                ctl = AdaptiveController.load_state(tmp_path / "c")
+            u = ctl.step(plant.output(), cmd[k])
+            us.append(u.copy())
+            plant.step(u)
+        return np.array(us), ctl
+
+    ref, ref_ctl = drive()
+    for stop in (7, 1234, 2000):
+        got, ctl = drive(stop)
+        assert np.array_equal(got, ref), stop
+        assert ctl.events == ref_ctl.events
+    doc = json.loads((tmp_path / "c.json").read_text())
+    assert "probe" in doc["body"]["state"] and doc["body"]["state"]["_probe_done"] is True
+
+
+def test_without_probe_state_and_record_are_unchanged(tmp_path):
+    """Scenarios without a probe: no probe attributes in the saved state, and a zero amplitude
+    gives the record of no [probe] table bit for bit (compiled path)."""
+    ctl = AdaptiveController.from_config(scenario(drop=True))
+    ctl.save_state(tmp_path / "c")
+    state = json.loads((tmp_path / "c.json").read_text())["body"]["state"]
+    assert not any("probe" in k for k in state)
+    a = run_scenario(scenario(drop=True))
+    b = run_scenario(scenario({"amplitude": 0.0}))
+    for f in ("y", "u", "y_model"):
+        assert np.array_equal(getattr(a.record, f), getattr(b.record, f), equal_nan=True)
+    assert a.metrics == b.metrics
+
+
+def test_compiled_loop_falls_back_while_the_probe_acts_and_resumes_after():
+    """sim.compiled.supported is False while a probe is still to come (the samples run through
+    step()), True once it has stopped; a run that switches to the compiled loop after the
+    probe is bit-identical to the per-sample run."""
+    sim = prepare_closed_loop(load_scenario("spacecraft-mimo"), 1)
+    assert not compiled.supported(sim)
+    sim.run(until=1901)  # probe-stop recorded at k = 1900
+    assert compiled.supported(sim)
+    sim.run()
+    ref = prepare_closed_loop(load_scenario("spacecraft-mimo"), 1)
+    ref.compiled = False
+    ref.run()
+    for f in ("y", "u", "y_model", "y_lms"):
+        assert np.array_equal(getattr(sim.record, f), getattr(ref.record, f), equal_nan=True)
+    assert sim.controller.events == ref.controller.events
+    assert compiled.supported(prepare_closed_loop(scenario(drop=True), 1))
