@@ -37,9 +37,9 @@ import sys
 
 import numpy as np
 
-from equivsys.controller import probe_schedule, probe_value
 from equivsys.design import design_compensator
 from equivsys.models import discretize
+from equivsys.probe import probe_schedule, probe_value
 from equivsys.scenarios import load_scenario, run_scenario
 from equivsys.scenarios.adaptive import initial_model
 from equivsys.scenarios.closed_loop import (

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from equivsys import AdaptiveController
-from equivsys.controller import probe_schedule, probe_value
+from equivsys.probe import probe_schedule, probe_value
 from equivsys.scenarios import ScenarioError, load_scenario, run_scenario, validate
 from equivsys.scenarios.closed_loop import build_command, continuous_plant, prepare_closed_loop
 from equivsys.sim import compiled

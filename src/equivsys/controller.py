@@ -11,7 +11,8 @@ simulator's loop and a real rig drive the same :meth:`AdaptiveController.step`. 
 measurement is not fed to the identifier: that sample's identification is skipped, the
 estimator runs on its own prediction, and the sample is counted and recorded as an event.
 
-Model updates (``[adaptive] update``):
+Model updates (``[adaptive] update``; the update functions are in
+:mod:`equivsys.supervise.updates`, the IMLMS stages in :mod:`equivsys.supervise.stages`):
 
 * ``"gamma"`` (VI-A): the denominator is known and held; Gamma is re-estimated from the
   identified numerator with Phi and H known (:func:`~equivsys.supervise.assembly.
@@ -36,30 +37,19 @@ from collections import deque
 
 import numpy as np
 
-from equivsys.design import Compensator, design_compensator
-from equivsys.identify import IMLMS, NumeratorWindow, estimate_increment
-from equivsys.models import ArmaModel, combine_denominators
-from equivsys.supervise.assembly import (
-    Block,
-    ModalModel,
-    gamma_from_numerator,
-    known_numerator,
-    modal_coordinates,
-    prior_numerator,
-    realize_block,
-    split_with_known,
-)
-from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, pole_zero_issues
+from equivsys.design import Compensator
+from equivsys.identify import IMLMS, NumeratorWindow
+from equivsys.probe import PROBE_SHAPES, probe_schedule, probe_value
+from equivsys.supervise import updates
+from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
+from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
 from equivsys.supervise.config import SupervisorConfig, SupervisorState
 from equivsys.supervise.merit import MeritTracker
 from equivsys.supervise.model_building import model_building_decision
 from equivsys.supervise.restructure import restructure_decision
+from equivsys.supervise.stages import next_stage
 
-__all__ = ["AdaptiveController", "probe_schedule", "probe_value"]
-
-
-def _poles_json(p) -> list[list[float]]:
-    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(p).ravel()]
+__all__ = ["AdaptiveController", "probe_schedule", "probe_value", "PROBE_SHAPES"]
 
 
 class AdaptiveController:
@@ -521,8 +511,8 @@ class AdaptiveController:
             return
         self._install(new, model, action, st)
         ev.update(order=int(self.compensator.n),
-                  poles=_poles_json(np.linalg.eigvals(self.compensator.Phi)),
-                  regulator_poles=_poles_json(self.compensator.regulator_poles()))
+                  poles=updates.poles_json(np.linalg.eigvals(self.compensator.Phi)),
+                  regulator_poles=updates.poles_json(self.compensator.regulator_poles()))
         ev.update({k: v for k, v in getattr(self, "_last_info", {}).items()})
         self.events.append(ev)
 
@@ -541,110 +531,31 @@ class AdaptiveController:
         G = gamma_from_numerator(Phi, H, self.identifier.beta if beta is None else beta)
         return float(continuous_input_matrix(A_c, G, self.dt)[0, 0])
 
-    def _design(self, Phi, Gamma, H, noise=None, rho=None, Q=None,
-                disturbance=None) -> Compensator:
-        d = self.design
-        comp = design_compensator(Phi, Gamma, H, d["rho_filter"], rho or self.rho,
-                                  Q=Q, Qu=d.get("Qu"), noise_states=noise or None,
-                                  disturbance_states=disturbance or None,
-                                  setpoint=d.get("setpoint", "pinv"))
-        # the regulator is judged on the states it regulates: noise and disturbance modes are
-        # uncontrollable and keep their own (possibly undamped) eigenvalues in Phi - Gamma C
-        p = list(comp.regulated_states)
-        reg = np.linalg.eigvals(comp.Phi[np.ix_(p, p)] - comp.Gamma[p] @ comp.C[:, p])
-        if np.max(np.abs(reg)) >= 1.0 or np.max(np.abs(comp.estimator_poles())) >= 1.0:
-            raise ValueError("designed loop is not stable on its model")
-        return comp
-
     def _new_compensator(self, action: str):
+        """The compensator and design model of a decided update (:mod:`.supervise.updates`)."""
         self._last_info = {}
         if action == "redesign-regulator":
             self.rho *= self.cfg.g_rho
             Q = None if self.Q is None else self.Q * self.cfg.g_rho ** (self.changes + 1)
             return self.compensator.with_regulator(self.rho, Q=Q, Qu=self.design.get("Qu")), None
         if action == "update-model" and self.update_kind == "gamma":
-            Phi, _, H = self.model.assemble()
             beta = self._beta(self.model.alpha(), self.identifier.n_beta)
-            issues = pole_zero_issues(ArmaModel(self.model.alpha(), beta),
-                                      zero_max=self.cfg.zero_max)
-            self._check_issues(issues)
-            G = gamma_from_numerator(Phi, H, beta)
-            model = ModalModel([Block(Phi, G, H, "identified Gamma", known=True)], self.dt)
-            self._last_info = {"b11": self._b11_from(G)}
-            return self._design(Phi, G, H, Q=self.Q), model
-        if action == "update-model":  # whole-model realization
-            from equivsys.realize import realize
-
+            comp, model, info = updates.update_gamma(self.model, beta, self.design, self.rho,
+                                                     self.cfg, Q=self.Q)
+        elif action == "update-model":  # whole-model realization
             f = self.identifier
-            mdl = ArmaModel(f.alpha, self._beta(f.alpha, f.n_beta), dt=self.dt)
-            self._check_issues(pole_zero_issues(mdl, zero_max=self.cfg.zero_max))
-            res = realize(mdl)
-            # design in real modal coordinates: the canonical form is too ill-conditioned for
-            # the Riccati solvers beyond order ~4 (same transfer function)
-            A_m, B_m, H_m, _ = modal_coordinates(res.A, res.B, res.H)
-            model = ModalModel([Block(A_m, B_m, H_m, "LMS whole model")], self.dt)
-            self._last_info = {"identified_poles": _poles_json(mdl.poles())}
-            return self._design(A_m, B_m, H_m), model
-        if action == "add-mode":
-            f = self.identifier
-            a_known, a_inc = f.known_alpha, f.alpha
-            if self._window is not None and self._window.ready:
-                # batch counterpart of the equation-error IMLMS (its least-squares asymptote);
-                # coefficients with a zero step size stay at their preset (eq 6.25)
-                held = np.where(np.asarray(f._mua) == 0.0, a_inc, np.nan)
-                Yw, Uw = self._window.records()
-                a_inc, beta = estimate_increment(Yw, Uw, a_known, f.p, f.n_beta,
-                                                 alpha_fixed=held)
-                full = ArmaModel(combine_denominators(a_known, a_inc), beta)
-            else:
-                full = ArmaModel(f.combined_alpha, self._beta(f.combined_alpha, f.n_beta))
-            issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
-            # a blown-up alpha_1 (e.g. stale stores after a sensor dropout) gives a real pair
-            # z, 1/z with |z| >> 1 that the negative-real test does not see
-            issues += [f"unstable incremental pole |z| = {abs(z):.4g}"
-                       for z in np.roots(np.r_[1.0, -a_inc]) if abs(z) > 1.01]
-            self._check_issues(issues)
-            # the known part's numerator is known too: hold it (free split: split_increment)
-            M_mode = split_with_known(full, a_known, known_numerator(self.model), a_inc)
-            block = realize_block(a_inc, M_mode, self.dt)
-            influence = float(np.max(np.abs(M_mode)))
-            block.label = f"mode {self.model.n_blocks + 1} (IMLMS)"
-            block.info["control_influence"] = influence
-            uncontrollable = influence < self.cfg.controllability_tol
-            # VI-C: an uncontrollable mode is sensor noise (case c) or a plant mode the
-            # regulator counteracts by feedforward (case b)
-            block.noise = self.cfg.classify_noise and uncontrollable
-            block.disturbance = uncontrollable and not self.cfg.classify_noise
-            model = self.model.copy()
-            model.add(block)
-            Phi, G, H = model.assemble()
-            self._last_info = {"identified_poles": _poles_json(np.roots(np.r_[1.0, -a_inc])),
-                               "control_influence": influence, "noise": bool(block.noise),
-                               "uncontrollable": bool(uncontrollable)}
-            return self._design(Phi, G, H, noise=model.noise_states(),
-                                disturbance=model.disturbance_states()), model
-        if action == "remove-mode":
-            model = self.model.copy()
-            model.remove_last()
-            Phi, G, H = model.assemble()
-            return self._design(Phi, G, H, noise=model.noise_states(),
-                                disturbance=model.disturbance_states()), model
-        return None, None
-
-    def _b11_from(self, G) -> float:
-        from equivsys.supervise.assembly import continuous_input_matrix
-
-        A_c = self.design.get("A_continuous")
-        return float("nan") if A_c is None else float(
-            continuous_input_matrix(A_c, G, self.dt)[0, 0])
-
-    def _check_issues(self, issues: list[str]) -> None:
-        if not issues:
-            return
-        if self.cfg.pole_zero == "reject":
-            raise ValueError("pole/zero check: " + "; ".join(issues))
-        if self.cfg.pole_zero == "record":
-            self._last_info["pole_zero_issues"] = issues
+            comp, model, info = updates.update_realize(
+                f.alpha, self._beta(f.alpha, f.n_beta), self.design, self.rho, self.cfg,
+                self.dt)
+        elif action == "add-mode":
+            comp, model, info = updates.add_mode(self.model, self.identifier, self._window,
+                                                 self.design, self.rho, self.cfg)
+        elif action == "remove-mode":
+            comp, model, info = updates.remove_mode(self.model, self.design, self.rho)
+        else:
+            return None, None
+        self._last_info = info
+        return comp, model
 
     def _install(self, new: Compensator, model: ModalModel | None, action: str,
                  st: SupervisorState) -> None:
@@ -675,229 +586,17 @@ class AdaptiveController:
             self._modes_added -= 1
             self._restart_imlms()
 
-    def _stage_option(self, key: str, stage: int, p: int, default=None):
-        """Option ``key`` for IMLMS stage ``stage`` (0-based).
-
-        ``alpha0`` and ``mu_alpha`` may hold one ``p``-vector per stage, concatenated (stage i
-        uses entries ``i p .. (i + 1) p - 1``; the last stage's values are reused beyond that);
-        ``mu_beta`` may be a scalar or one value per stage. A scalar applies to every stage.
-        """
-        o = self.imlms_options
-        if key not in o or o[key] is None:
-            return default
-        return stage_value(o[key], stage, p if key != "mu_beta" else 1)
-
     def _restart_imlms(self) -> None:
+        """A new IMLMS stage over the updated model (:func:`~.supervise.stages.next_stage`)."""
         f = self.identifier
         if not isinstance(f, IMLMS):
             return
-        o = self.imlms_options
-        known = self.model.alpha()
-        p = o.get("p", f.p)
-        n_beta = known.size + p
-        stage = self._modes_added
-        a0 = self._stage_option("alpha0", stage, p)
-        a0 = np.zeros(p) if a0 is None else np.asarray(a0, dtype=float).reshape(p)
-        self.identifier = IMLMS(known, p, f.m, f.r, self._stage_option("mu_alpha", stage, p, 0.0),
-                                self._stage_option("mu_beta", stage, p, 0.0), n_beta=n_beta,
-                                regressor=f.regressor,
-                                normalization=o.get("normalization", "consistent"),
-                                y_scale=o.get("y_scale", 1.0), u_scale=o.get("u_scale", 1.0),
-                                guard=o.get("guard", "count"),
-                                alpha0=a0, beta0=prior_numerator(known_numerator(self.model),
-                                                                  a0),
-                                dt=self.dt)
+        self.identifier = next_stage(f, self.model, self.imlms_options, self._modes_added,
+                                     self.dt)
         self._ident0 = self.identifier.state_dict()
         self.merit.sigma_lms.reset()
         self._div.reset()
         if self._window is not None:
-            self._window = NumeratorWindow(f.r, f.m, history=n_beta + 4,
+            self._window = NumeratorWindow(f.r, f.m, history=self.identifier.n_beta + 4,
                                            min_samples=self._window.min_samples,
                                            max_samples=self._window.max_samples)
-
-
-def stage_value(value, stage: int, p: int):
-    """The slice of a per-stage IMLMS option for one stage (see ``[identifier]`` docs).
-
-    Parameters
-    ----------
-    value : float or array_like
-        A scalar (every stage), a ``p``-vector (every stage) or ``k p`` values (k stages,
-        concatenated).
-    stage : int
-        0-based stage (number of modes added so far).
-    p : int
-        Entries per stage.
-
-    Returns
-    -------
-    float or ndarray
-        The stage's value.
-
-    Examples
-    --------
-    >>> stage_value([1.99, -1.0, 1.98, -1.0], 1, 2).tolist()
-    [1.98, -1.0]
-    >>> stage_value(0.5, 3, 2)
-    0.5
-    """
-    a = np.asarray(value, dtype=float)
-    if a.ndim == 0 or a.size == 1 and p == 1:
-        return float(a.ravel()[0]) if a.ndim else float(a)
-    a = a.ravel()
-    if a.size % p:
-        raise ValueError(f"identifier: per-stage option of length {a.size} is not a multiple "
-                         f"of p = {p}")
-    k = min(stage, a.size // p - 1)
-    out = a[k * p:(k + 1) * p]
-    return float(out[0]) if p == 1 else out
-
-
-#: Probe pulse shapes: one pulse of ``+a``, or a doublet ``+a`` then ``-a`` (zero mean, no net
-#: impulse: a rigid body is moved but not set drifting).
-PROBE_SHAPES = ("doublet", "pulse")
-_PROBE_KEYS = ("amplitude", "shape", "pulse_s", "period_s", "start_s", "until_s")
-
-
-def _probe_number(cfg, key, default, lo, strict, what):
-    v = cfg.get(key, default)
-    ok = (isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
-          and bool(np.isfinite(v)) and (v > lo if strict else v >= lo))
-    if not ok:
-        raise ValueError(f"probe.{key}: expected {what}, got {v!r}")
-    return float(v)
-
-
-def probe_schedule(probe, m: int, dt: float) -> dict | None:
-    """Validate a probe configuration and convert its times to sample counts.
-
-    Pulse ``i`` (``i = 0, 1, ...``, one every ``period_s`` from ``start_s``) goes to input
-    ``i mod m`` alone, with that input's amplitude: a ``"pulse"`` of ``+a`` for ``pulse_s``,
-    or a ``"doublet"`` of ``+a`` for ``pulse_s`` then ``-a`` for ``pulse_s``. The probe acts
-    from ``start_s`` up to (not including) ``until_s``. Times are rounded to whole samples.
-
-    Parameters
-    ----------
-    probe : dict or None
-        ``amplitude`` (number, or one number per input, >= 0; default 0 = off), ``shape``
-        (``"doublet"``, default, or ``"pulse"``), ``pulse_s`` (> 0, at least one sample;
-        default 1.0), ``period_s`` (time between pulse starts, at least one pulse (doublet:
-        two) long; default 10.0), ``start_s`` (>= 0, default 0.0), ``until_s`` (> start_s,
-        default: never stops).
-    m : int
-        Number of inputs.
-    dt : float
-        Sample period, s.
-
-    Returns
-    -------
-    dict or None
-        The schedule (the values above plus ``pulse_n``, ``period_n``, ``start_k`` and
-        ``until_k`` in samples, ``until_k = -1`` for never), or None when the probe is off.
-
-    Raises
-    ------
-    ValueError
-        A bad value; the message names the key (``probe.<key>``) and what was expected.
-
-    Examples
-    --------
-    >>> s = probe_schedule({"amplitude": [0.1, 0.2], "pulse_s": 1.0, "period_s": 5.0,
-    ...                     "until_s": 20.0}, 2, 0.05)
-    >>> s["pulse_n"], s["period_n"], s["start_k"], s["until_k"]
-    (20, 100, 0, 400)
-    >>> probe_schedule({"amplitude": 0.0}, 2, 0.05) is None
-    True
-    >>> probe_schedule({"amplitude": 0.1, "pulse_s": 3.0, "period_s": 5.0}, 1, 0.05)
-    Traceback (most recent call last):
-    ...
-    ValueError: probe.period_s: expected >= 6 s (two pulse_s: a doublet), got 5.0
-    """
-    if probe is None:
-        return None
-    if not isinstance(probe, dict):
-        raise ValueError(f"probe: expected a table (dict) of {', '.join(_PROBE_KEYS)}, "
-                         f"got {type(probe).__name__}")
-    for key in probe:
-        if key not in _PROBE_KEYS:
-            raise ValueError(f"probe.{key}: unknown key (expected one of "
-                             f"{', '.join(_PROBE_KEYS)})")
-    a = probe.get("amplitude", 0.0)
-    try:
-        amp = np.asarray(a, dtype=float)
-    except (TypeError, ValueError):
-        amp = np.array([np.nan])
-    if amp.ndim == 0:
-        amp = np.full(m, float(amp))
-    if (isinstance(a, bool) or amp.shape != (m,) or not np.all(np.isfinite(amp))
-            or np.any(amp < 0)):
-        what = "a number >= 0" + (f" or {m} numbers >= 0 (one per input)" if m > 1 else "")
-        raise ValueError(f"probe.amplitude: expected {what}, got {a!r}")
-    shape = probe.get("shape", "doublet")
-    if shape not in PROBE_SHAPES:
-        raise ValueError(f"probe.shape: expected one of {', '.join(PROBE_SHAPES)}, "
-                         f"got {shape!r}")
-    pulse_s = _probe_number(probe, "pulse_s", 1.0, 0.0, True, "a number > 0, s")
-    period_s = _probe_number(probe, "period_s", 10.0, 0.0, True, "a number > 0, s")
-    start_s = _probe_number(probe, "start_s", 0.0, 0.0, False, "a number >= 0, s")
-    until = probe.get("until_s")
-    until_s = (float("inf") if until is None else
-               _probe_number(probe, "until_s", None, start_s, True, f"a number > start_s "
-                             f"= {start_s:g}, s"))
-    pulse_n = int(round(pulse_s / dt))
-    if pulse_n < 1:
-        raise ValueError(f"probe.pulse_s: expected at least one sample period ({dt:g} s), "
-                         f"got {pulse_s!r}")
-    per_pulse = 2 if shape == "doublet" else 1
-    period_n = int(round(period_s / dt))
-    if period_n < per_pulse * pulse_n:
-        what = "two pulse_s: a doublet" if per_pulse == 2 else "pulse_s"
-        raise ValueError(f"probe.period_s: expected >= {per_pulse * pulse_s:g} s ({what}), "
-                         f"got {period_s!r}")
-    start_k = int(round(start_s / dt))
-    until_k = -1 if until is None else int(round(until_s / dt))
-    if until_k != -1 and until_k <= start_k:
-        raise ValueError(f"probe.until_s: expected at least one sample after start_s "
-                         f"= {start_s:g}, got {until_s!r}")
-    if not np.any(amp > 0):
-        return None
-    return {"amplitude": amp, "shape": shape, "pulse_s": pulse_s, "period_s": period_s,
-            "start_s": start_s, "until_s": until_s, "pulse_n": pulse_n, "period_n": period_n,
-            "start_k": start_k, "until_k": until_k}
-
-
-def probe_value(schedule: dict | None, k: int) -> np.ndarray | None:
-    """The probe added to the control at sample ``k``.
-
-    Parameters
-    ----------
-    schedule : dict or None
-        From :func:`probe_schedule`.
-    k : int
-        Sample index (controller time ``k dt``).
-
-    Returns
-    -------
-    ndarray, shape (m,), or None
-        The probe (zero between pulses) while the schedule is on; None outside it.
-
-    Examples
-    --------
-    >>> s = probe_schedule({"amplitude": 0.5, "pulse_s": 0.1, "period_s": 0.4}, 2, 0.1)
-    >>> [probe_value(s, k).tolist() for k in range(6)]
-    [[0.5, 0.0], [-0.5, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.5], [0.0, -0.5]]
-    """
-    if schedule is None:
-        return None
-    j = k - schedule["start_k"]
-    if j < 0 or 0 <= schedule["until_k"] <= k:
-        return None
-    amp = schedule["amplitude"]
-    out = np.zeros(amp.size)
-    n, phase = divmod(j, schedule["period_n"])
-    i = n % amp.size
-    if phase < schedule["pulse_n"]:
-        out[i] = amp[i]
-    elif schedule["shape"] == "doublet" and phase < 2 * schedule["pulse_n"]:
-        out[i] = -amp[i]
-    return out

@@ -3,7 +3,7 @@
 The scenario's ``[adaptive]`` table says how models are updated, ``[supervisor]`` holds the
 thresholds of :class:`~equivsys.supervise.config.SupervisorConfig`, ``[identifier]`` the filter,
 ``[design]`` the weights and ``[probe]`` an optional known probe input
-(:func:`~equivsys.controller.probe_schedule`); the initial compensator and the known part of
+(:func:`~equivsys.probe.probe_schedule`); the initial compensator and the known part of
 the model come from ``[compensator]`` (published gains or a design on ``model_modes``).
 """
 
@@ -104,7 +104,7 @@ def controller_from_scenario(scenario) -> AdaptiveController:
             ident = LMS(nominal.n, m, r, mu, mu_alpha=mu_a, mu_beta=idf.get("mu_beta", mu),
                         alpha0=nominal.alpha, beta0=nominal.beta, **common)
         elif update == "increment":
-            from equivsys.controller import stage_value
+            from equivsys.supervise.stages import stage_value
 
             known = model.alpha()
             p = idf.get("p", 2)
