@@ -21,11 +21,16 @@ script records them once and then
    6.1 weights, closed-loop roots with the true plant), stable loops are rerun through the
    scenario for sigma_c over 50-100;
 4. the same with random per-lag step vectors (seeded), equation error;
-5. the settings kept in the scenario files, run through the scenario.
+5. the settings kept in the scenario files, run through the scenario;
+6. their robustness to step-size perturbations;
+7. (``--prior``) the LMS started at the IMLMS's prior knowledge instead of zero: the exact
+   rigid body times the prior flexible denominators (.9 and 2.3 rad/unit, alpha_2 = -1), with
+   the rigid model's numerator (``prior_numerator``), every coefficient adapting.
 
 Usage::
 
     .venv/bin/python benchmarks/calibrate_lms_columns.py [--random N4 N6] [--seed S]
+    .venv/bin/python benchmarks/calibrate_lms_columns.py --prior     # item 7 only (~1 min)
 
 (about 8 minutes on one core with the defaults; ``--random 0 0`` skips step 4).
 Not run by the tests.
@@ -169,7 +174,12 @@ def main():
     ap.add_argument("--random", type=int, nargs=2, default=(4000, 3000),
                     help="per-lag random draws for order 4 and order 6 (0 0 skips them)")
     ap.add_argument("--seed", type=int, default=11, help="seed of order 4 (order 6: seed + 1)")
+    ap.add_argument("--prior", action="store_true",
+                    help="only item 7: the LMS started at the IMLMS's prior knowledge")
     args = ap.parse_args()
+    if args.prior:
+        prior_start()
+        return
     Y, U = record()
     plant = discretize(continuous_plant(load_scenario("spacecraft-lms-3")), DT)
     truth = theoretical_arma(plant)
@@ -266,6 +276,44 @@ def main():
             fit = lms_fit(Y, U, n, ma * fa, mb * fb, batch=batch)
             ok += fit is not None and screen(fit, plant) < 1.0
         print(f"| spacecraft-lms-{k} | {' / '.join(common)} | {ok} of 40 stable |")
+
+
+PRIOR_MU_ALPHA = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
+PRIOR_MU_BETA = (1e-4, 1e-3, 1e-2)
+
+
+def prior_start():
+    """Item 7: plain LMS from the IMLMS's prior (rigid body exact, flexible modes at the priors)."""
+    from equivsys.models import combine_denominators
+    from equivsys.scenarios.adaptive import initial_model
+    from equivsys.supervise.assembly import known_numerator, prior_numerator
+
+    rigid = initial_model(load_scenario("spacecraft-lms-2"))  # the exact rigid-body model
+    mode = {0.9: [2 * np.cos(0.9 * DT), -1.0], 2.3: [2 * np.cos(2.3 * DT), -1.0]}
+    print("## 7. The LMS started at the IMLMS's prior knowledge (rigid body exact, flexible "
+          "priors .9 / 2.3 rad/unit, numerator of the rigid model)\n")
+    print("| scenario | mu_alpha | mu_beta | sigma_c 50-100 | loop stable | model roots (s) | "
+          "rejected |")
+    print("|---|---|---|---|---|---|---|")
+    best = {}
+    for k, freqs in ((2, (0.9,)), (3, (0.9, 2.3))):
+        inc = np.asarray(mode[freqs[0]])
+        for w in freqs[1:]:
+            inc = combine_denominators(inc, mode[w])
+        a0 = combine_denominators(rigid.alpha(), inc)
+        b0 = prior_numerator(known_numerator(rigid), inc)
+        for ma, mb in itertools.product(PRIOR_MU_ALPHA, PRIOR_MU_BETA):
+            r = scenario_run(k, {"alpha0": a0.tolist(), "beta0": b0.tolist(), "mu_alpha": ma,
+                                 "mu_beta": mb}, {"numerator": None})
+            ok = r["stable"] and not r["rejected"]
+            if ok and r["sigma_c"] < best.get(k, (np.inf,))[0]:
+                best[k] = (r["sigma_c"], ma, mb)
+            print(f"| spacecraft-lms-{k} | {ma:g} | {mb:g} | {r['sigma_c']:.3f} | {r['stable']} | "
+                  f"{fmt_roots(r['roots'])} | {r['rejected'][0][:50] if r['rejected'] else ''} |")
+    for k in (2, 3):
+        b = best.get(k)
+        print(f"\nbest stable designed loop, order {2 * k}: " +
+              (f"sigma_c {b[0]:.3f} (mu_alpha {b[1]:g}, mu_beta {b[2]:g})" if b else "none"))
 
 
 def report(n, rows, top=6):

@@ -41,6 +41,47 @@ def test_non_finite_measurement_is_skipped_and_counted():
     assert sum(e["kind"] == "skip-sample" for e in ctl.events) == 1  # one event per stretch
 
 
+def test_diverged_loop_ends_control_cleanly():
+    """A non-finite measurement while the estimator's own state has overflowed (the loop has
+    diverged): nothing is left to predict from, so the controller records loss of control,
+    returns zero control and sets ``stopped``; the simulator ends the run there (its record is
+    truncated) instead of failing inside the compensator."""
+    ctl = heli()
+    for _ in range(5):
+        ctl.step([0.01], [0.25])
+    ctl.compensator._xh[:] = np.inf  # overflowed with a diverged plant
+    u = ctl.step([np.inf], [0.25])
+    assert np.array_equal(u, np.zeros(1)) and ctl.stopped
+    assert [e["kind"] for e in ctl.events][-1] == "loss-of-control"
+    ctl.step([np.nan], [0.25])
+    assert sum(e["kind"] == "loss-of-control" for e in ctl.events) == 1
+
+
+def test_diverging_scenario_run_ends_early():
+    """spacecraft-lms-3 with the LMS started at the IMLMS's prior and mu_alpha 1e-6, mu_beta
+    1e-2 (benchmarks/calibrate_lms_columns.py item 7): the designed loop diverges to overflow;
+    the run ends early with a loss-of-control event rather than raising."""
+    import warnings
+
+    from equivsys.models import combine_denominators
+    from equivsys.scenarios import run_scenario
+    from equivsys.scenarios.adaptive import initial_model
+    from equivsys.supervise.assembly import known_numerator, prior_numerator
+
+    d = copy.deepcopy(load_scenario("spacecraft-lms-3").data)
+    rigid = initial_model(load_scenario("spacecraft-lms-3"))
+    inc = combine_denominators([2 * np.cos(0.9 * 0.05), -1.0], [2 * np.cos(2.3 * 0.05), -1.0])
+    d["identifier"].update(alpha0=combine_denominators(rigid.alpha(), inc).tolist(),
+                           beta0=prior_numerator(known_numerator(rigid), inc).tolist(),
+                           mu_alpha=1e-6, mu_beta=1e-2)
+    d["sampling"]["duration_s"] = 400.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_scenario(validate(d, "diverging"))
+    assert r.metrics["ended_early_at_s"] is not None
+    assert r.events[-1]["kind"] == "loss-of-control"
+
+
 def test_huge_identifier_parameters_reinitialize_not_install():
     """Injected blow-up: the supervisor re-initializes the filter; the compensator stays."""
     ctl = heli(failure_at_s=0.0, wait_s=1.0)

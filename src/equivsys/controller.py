@@ -9,7 +9,10 @@ between installs.
 The controller knows no simulator: a plant reaches it only as measurements ``y(k)``; the
 simulator's loop and a real rig drive the same :meth:`AdaptiveController.step`. A non-finite
 measurement is not fed to the identifier: that sample's identification is skipped, the
-estimator runs on its own prediction, and the sample is counted and recorded as an event.
+estimator runs on its own prediction, and the sample is counted and recorded as an event. When the
+estimator's prediction is non-finite too (the loop has diverged and the state overflowed),
+control ends: a ``loss-of-control`` event, zero control, and ``stopped`` set, on which the
+simulator ends the run (its record truncated).
 
 Model updates (``[adaptive] update``; the update functions are in
 :mod:`equivsys.supervise.updates`, the IMLMS stages in :mod:`equivsys.supervise.stages`):
@@ -261,6 +264,16 @@ class AdaptiveController:
                 self._window.append(y, u)
             self.merit.update(y, y_com, pred, y_model)
             self._skipping = False
+        elif not (np.all(np.isfinite(y_model)) and np.all(np.isfinite(u))):
+            # the estimator has overflowed with the plant (the loop diverged): it has nothing
+            # left to predict from, so control ends here, cleanly (the simulator stops)
+            if not self.stopped:
+                self.events.append({"t": t, "k": self.k, "kind": "loss-of-control",
+                                    "rule": "non-finite measurement and non-finite estimator "
+                                            "state: the loop has diverged"})
+            self.stopped = True
+            self.k += 1
+            return np.zeros(comp.m)
         else:
             comp.update(y_model, u)  # innovation zero: the estimator runs on its prediction
             self.skipped += 1
