@@ -41,3 +41,23 @@ def test_reproduce_all_runs_table_6_1_once(tmp_path, monkeypatch, capsys):
     assert len(calls) == 1
     for f in ("table-3.2.md", "table-4.1.md", "table-4.2.md", "table-6.1.md", "chapter-6.md"):
         assert (tmp_path / f).is_file(), f
+
+
+def test_vi_c_figures_draw_the_output_their_title_names(tmp_path, monkeypatch):
+    """Figs VI-11 to VI-18 (spec 03 4.4, following the plot titles: VI-15 sensor, VI-16
+    plant): each figure draws the output it is titled with."""
+    import equivsys.report.vi_c as vic
+
+    calls = []
+
+    def fake(result, t0, t1, title, output="plant", channel=0):
+        calls.append((title.split(":")[0], output, title))
+        return b"png"
+
+    monkeypatch.setattr(vic, "window_figure", fake)
+    vic.vi_c_figures(tmp_path, {c: None for c in "abcd"})
+    want = {"fig VI-11": "plant", "fig VI-12": "sensor", "fig VI-13": "plant",
+            "fig VI-14": "sensor", "fig VI-15": "sensor", "fig VI-16": "plant",
+            "fig VI-17": "plant", "fig VI-18": "sensor"}
+    assert {no: out for no, out, _ in calls} == want
+    assert all(title.endswith(f"{out} output") for _, out, title in calls)

@@ -132,6 +132,7 @@ def vi_c_figures(out: Path, runs: dict | None = None) -> list[Path]:
     files = []
     for no, case, output, t0 in figs:
         png = window_figure(runs[case], t0, t0 + 50.0,
-                            f"fig {no}: case {case}, {what[case]}: {output} output")
+                            f"fig {no}: case {case}, {what[case]}: {output} output",
+                            output=output)
         files.append(atomic_write_bytes(Path(out) / f"fig-{no}.png", png))
     return files
