@@ -30,7 +30,7 @@ script records them once and then
 Usage::
 
     .venv/bin/python benchmarks/calibrate_lms_columns.py [--random N4 N6] [--seed S]
-    .venv/bin/python benchmarks/calibrate_lms_columns.py --prior     # item 7 only (~1 min)
+    .venv/bin/python benchmarks/calibrate_lms_columns.py --prior     # item 7 only (seconds)
 
 (about 8 minutes on one core with the defaults; ``--random 0 0`` skips step 4).
 Not run by the tests.
@@ -49,10 +49,10 @@ from equivsys.design import design_compensator
 from equivsys.identify import LMS, NumeratorWindow
 from equivsys.models import ArmaModel, discretize, theoretical_arma
 from equivsys.realize import realize
+from equivsys.realize.modal import modal_coordinates
 from equivsys.scenarios import load_scenario, run_scenario
 from equivsys.scenarios.closed_loop import closed_loop_poles, continuous_plant, prepare_closed_loop
 from equivsys.scenarios.loader import validate
-from equivsys.supervise.assembly import modal_coordinates
 
 DT = 0.05
 N_ID = 1001  # samples 0..1000 are processed before the decision at t = 50

@@ -54,7 +54,30 @@ def test_diverged_loop_ends_control_cleanly():
     assert np.array_equal(u, np.zeros(1)) and ctl.stopped
     assert [e["kind"] for e in ctl.events][-1] == "loss-of-control"
     ctl.step([np.nan], [0.25])
+    u = ctl.step([0.01], [0.25])  # a finite sample after the stop: still stopped, no error
+    assert np.array_equal(u, np.zeros(1)) and ctl.k == 8
     assert sum(e["kind"] == "loss-of-control" for e in ctl.events) == 1
+
+
+def test_rejected_regulator_redesign_leaves_the_controller_unchanged(monkeypatch):
+    """Fig V-3 'redesign the regulator only' (spec 02 section 8.2) refused by the design: the
+    event is 'rejected', and rho, the compensator, the model and the identifier are as they
+    were (rho used to be raised before the design was tried)."""
+    from equivsys.supervise import updates
+
+    ctl = heli(failure_at_s=0.0, wait_s=1.0, sigma_i_max=1e9, sigma_c_goal=0.0)
+
+    def refuse(*args, **kwargs):
+        raise ValueError("LQ regulator: no stabilizing Riccati solution found (injected)")
+
+    monkeypatch.setattr(updates, "redesign_regulator", refuse)
+    rho0, comp0, model0 = ctl.rho, ctl.compensator, ctl.model
+    for _ in range(30):
+        ctl.step([0.01], [0.25])
+    kinds = [(e["kind"], e["rule"][:20]) for e in ctl.events]
+    assert ("rejected", "redesign-regulator: ") in kinds
+    assert ctl.rho == rho0 and ctl.compensator is comp0 and ctl.model is model0
+    assert ctl.changes == 0
 
 
 def test_diverging_scenario_run_ends_early():

@@ -208,15 +208,23 @@ def test_without_probe_state_and_record_are_unchanged(tmp_path):
     assert a.metrics == b.metrics
 
 
-def test_compiled_loop_falls_back_while_the_probe_acts_and_resumes_after():
+def test_compiled_loop_falls_back_while_the_probe_acts_and_resumes_after(monkeypatch):
     """sim.compiled.supported is False while a probe is still to come (the samples run through
-    step()), True once it has stopped; a run that switches to the compiled loop after the
-    probe is bit-identical to the per-sample run."""
+    step()); within the same run() the loop switches to the compiled kernel at the sample
+    after the probe's stop, and the result is bit-identical to the per-sample run."""
     sim = prepare_closed_loop(load_scenario("spacecraft-mimo"), 1)
     assert not compiled.supported(sim)
-    sim.run(until=1901)  # probe-stop recorded at k = 1900
-    assert compiled.supported(sim)
-    sim.run()
+    starts = []
+    real = compiled.advance
+
+    def counting(s, k_stop):
+        starts.append(s.k)
+        return real(s, k_stop)
+
+    monkeypatch.setattr(compiled, "advance", counting)
+    sim.run()  # one call: the loop switches to the kernel itself once the probe stops
+    monkeypatch.undo()
+    assert starts and min(starts) == 1901  # probe-stop recorded at k = 1900
     ref = prepare_closed_loop(load_scenario("spacecraft-mimo"), 1)
     ref.compiled = False
     ref.run()
@@ -224,3 +232,22 @@ def test_compiled_loop_falls_back_while_the_probe_acts_and_resumes_after():
         assert np.array_equal(getattr(sim.record, f), getattr(ref.record, f), equal_nan=True)
     assert sim.controller.events == ref.controller.events
     assert compiled.supported(prepare_closed_loop(scenario(drop=True), 1))
+
+
+def test_replacing_a_running_probe_with_a_later_one():
+    """set_probe while a probe acts: the running one stops before the current sample (event),
+    the new one starts at its own start_s; a schedule already over is finished at once."""
+    ctl = AdaptiveController.from_config(load_scenario("spacecraft-model-building"))
+    ctl.set_probe({"amplitude": 0.1, "pulse_s": 0.05, "period_s": 0.1})
+    for _ in range(3):
+        ctl.step([0.0], [0.0])
+    ctl.set_probe({"amplitude": 0.2, "pulse_s": 0.05, "period_s": 0.1, "start_s": 0.5})
+    u = [ctl.step([0.0], [0.0]) for _ in range(10)]
+    assert [(e["kind"], e["k"]) for e in ctl.events] == [
+        ("probe-start", 0), ("probe-stop", 3), ("probe-start", 10)]
+    assert ctl.events[1]["rule"] == "probe replaced"
+    assert not ctl.probe_finished
+    assert np.any(np.abs(u[-3:]) > 0.1)  # the new amplitude acts from k = 10
+    ctl.set_probe({"amplitude": 0.1, "pulse_s": 0.05, "period_s": 0.1, "until_s": 0.2})
+    assert ctl.probe_finished  # ended before the current sample: never acts
+    assert ctl.events[-1]["kind"] == "probe-stop"

@@ -14,8 +14,14 @@ estimator's prediction is non-finite too (the loop has diverged and the state ov
 control ends: a ``loss-of-control`` event, zero control, and ``stopped`` set, on which the
 simulator ends the run (its record truncated).
 
-Model updates (``[adaptive] update``; the update functions are in
-:mod:`equivsys.supervise.updates`, the IMLMS stages in :mod:`equivsys.supervise.stages`):
+This module holds one stateful object; everything that can be a pure function lives elsewhere
+(the model updates in :mod:`equivsys.supervise.updates`, the IMLMS stages in
+:mod:`equivsys.supervise.stages`, the decision logic in :mod:`equivsys.supervise.restructure`
+and :mod:`~equivsys.supervise.model_building`, the probe signal in :mod:`equivsys.probe`). What
+remains is the per-sample path, which the compiled loop mirrors statement by statement, and the
+state it changes; it is kept in one place on purpose.
+
+Model updates (``[adaptive] update``):
 
 * ``"gamma"`` (VI-A): the denominator is known and held; Gamma is re-estimated from the
   identified numerator with Phi and H known (:func:`~equivsys.supervise.assembly.
@@ -42,7 +48,7 @@ import numpy as np
 
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, NumeratorWindow
-from equivsys.probe import PROBE_SHAPES, probe_schedule, probe_value
+from equivsys.probe import probe_schedule, probe_value
 from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
@@ -52,7 +58,7 @@ from equivsys.supervise.model_building import model_building_decision
 from equivsys.supervise.restructure import restructure_decision
 from equivsys.supervise.stages import next_stage
 
-__all__ = ["AdaptiveController", "probe_schedule", "probe_value", "PROBE_SHAPES"]
+__all__ = ["AdaptiveController"]
 
 
 class AdaptiveController:
@@ -238,6 +244,9 @@ class AdaptiveController:
             Control ``u(k)`` to hold until the next sample.
         """
         comp = self.compensator
+        if self.stopped:  # control has ended (loss of control): zero control from here on
+            self.k += 1
+            return np.zeros(comp.m)
         y = np.asarray(y, dtype=float).reshape(comp.r)
         y_com = np.asarray(y_com, dtype=float).reshape(comp.r)
         t = self.k * self.dt
@@ -318,7 +327,9 @@ class AdaptiveController:
 
         The schedule's times are controller time (``k dt`` since the first sample). Invalid
         settings raise ``ValueError`` naming the key, and leave the controller untouched.
-        Switching a running probe off records a ``probe-stop`` event at the next sample.
+        Switching off or replacing a running probe records its ``probe-stop`` at the current
+        sample index ``k`` (the probe acted up to ``k - 1``); the new schedule starts (with its
+        own ``probe-start``) when its ``start_s`` comes.
 
         Parameters
         ----------
@@ -339,14 +350,14 @@ class AdaptiveController:
         ValueError: probe.amplitude: expected a number >= 0, got -1.0
         """
         new = probe_schedule(probe, self.compensator.m, self.dt)
-        if new is None:
-            # keep the old schedule only to record its stop at the next sample
-            if self.probe is not None and self._probe_on:
-                self.probe = dict(self.probe, until_k=self.k, until_s=self.k * self.dt)
-            else:
-                self.probe, self._probe_done = None, False
-            return
-        self.probe, self._probe_done = new, False
+        if self.probe is not None and self._probe_on:  # a running probe ends before sample k
+            self.events.append({"t": self.k * self.dt, "k": self.k, "kind": "probe-stop",
+                                "rule": "probe replaced" if new is not None
+                                else "probe switched off"})
+        self._probe_on = False
+        self.probe = new
+        # a schedule that has already ended never acts: it is finished at once
+        self._probe_done = new is not None and 0 <= new["until_k"] <= self.k
 
     @property
     def probe_finished(self) -> bool:
@@ -535,22 +546,21 @@ class AdaptiveController:
         ``beta``: the numerator (default: the identifier's current one; the compiled loop
         passes the one of a past decision tick).
         """
-        from equivsys.supervise.assembly import continuous_input_matrix
-
-        A_c = self.design.get("A_continuous")
-        if A_c is None:
+        if self.design.get("A_continuous") is None:
             return float("nan")
         Phi, _, H = self.model.assemble()
         G = gamma_from_numerator(Phi, H, self.identifier.beta if beta is None else beta)
-        return float(continuous_input_matrix(A_c, G, self.dt)[0, 0])
+        return updates.continuous_b11(self.design, G, self.dt)
 
     def _new_compensator(self, action: str):
         """The compensator and design model of a decided update (:mod:`.supervise.updates`)."""
         self._last_info = {}
         if action == "redesign-regulator":
-            self.rho *= self.cfg.g_rho
+            rho = self.rho * self.cfg.g_rho
             Q = None if self.Q is None else self.Q * self.cfg.g_rho ** (self.changes + 1)
-            return self.compensator.with_regulator(self.rho, Q=Q, Qu=self.design.get("Qu")), None
+            comp = updates.redesign_regulator(self.compensator, rho, self.design, Q=Q)
+            self.rho = rho  # only once the design has succeeded
+            return comp, None
         if action == "update-model" and self.update_kind == "gamma":
             beta = self._beta(self.model.alpha(), self.identifier.n_beta)
             comp, model, info = updates.update_gamma(self.model, beta, self.design, self.rho,

@@ -59,7 +59,7 @@ def test_true_sixth_order_spacecraft_model_survives_realization_and_design():
     res = realize(theoretical_arma(plant))
     w = np.linalg.eigvals(res.A)
     rigid = w[np.abs(w - 1.0) < 1e-3]
-    assert rigid.size == 2 and np.max(np.abs(rigid.imag)) > 0.0  # split by rounding
+    assert rigid.size == 2  # split by rounding (a close pair, real or complex)
     A2, B2, H2, done = modal_coordinates(res.A, res.B, res.H)
     assert done
     freqs = np.exp(1j * np.array([0.01, 0.05, 0.2, 1.0]))
@@ -92,3 +92,17 @@ def test_double_integrator_keeps_a_jordan_block():
     assert done
     np.testing.assert_allclose(np.linalg.eigvals(A2), [1.0, 1.0], atol=1e-7)
     assert _pbh_min(A2, B2) > 1e-4
+
+
+def test_failed_schur_reorder_falls_back_to_the_given_form(monkeypatch):
+    """When the ordered Schur form of a cluster cannot be computed, the realization is returned
+    unchanged (``transformed`` False) rather than a wrong basis."""
+    import equivsys.realize.modal as modal
+
+    def fail(*args, **kwargs):
+        raise np.linalg.LinAlgError("reordering failed")
+
+    monkeypatch.setattr(modal.scipy.linalg, "schur", fail)
+    A = np.array([[2.0, 1.0], [-1.0, 0.0]])  # double pole at 1 (companion form)
+    A2, B2, H2, done = modal_coordinates(A, [[1.0], [1.0]], [[1.0, 0.0]])
+    assert not done and np.array_equal(A2, A)

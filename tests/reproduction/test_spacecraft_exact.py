@@ -81,7 +81,9 @@ def test_vi_b_mimo_imlms_built_pinned(runs):
     assert freqs == pytest.approx([1.036, 2.535], abs=0.005)  # thesis 1.04, 2.52
     assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05
     assert s[2] == pytest.approx(0.189, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
-    assert s[2] > runs[3].metrics["sigma_c_per_output"]  # not below SISO: not reproduced
+    siso_imlms3 = run_scenario(load_scenario("spacecraft-model-building")).metrics[
+        "sigma_c_100_150s"]
+    assert s[2] > siso_imlms3 > runs[3].metrics["sigma_c_per_output"]  # not below SISO IMLMS-3
     assert imlms["sigma_c_per_output"] == pytest.approx(0.185, abs=0.005)  # whole run 0-150
     plain = _mimo_summary(run_scenario(_without_probe()))
     assert plain[0] == pytest.approx([1.036, 2.533], abs=0.005)

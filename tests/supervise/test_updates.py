@@ -52,7 +52,7 @@ def test_lms_2_event_records_its_negative_real_root():
     assert ev[0]["identified_poles"]
 
 
-def test_add_mode_rejects_a_blown_up_increment_and_leaves_the_model():
+def test_add_mode_rejected_leaves_the_model():
     """An incremental pair z, 1/z with |z| >> 1 (alpha_1 thrown by stale stores) is refused;
     the model passed in is not changed."""
     m = _known()
@@ -60,6 +60,12 @@ def test_add_mode_rejects_a_blown_up_increment_and_leaves_the_model():
     with pytest.raises(ValueError, match=r"unstable incremental pole \|z\| = 189"):
         add_mode(m, f, None, DESIGN, 1.0, SupervisorConfig(pole_zero="reject"))
     assert m.n_blocks == 1 and m.n == 1
+    # refused later, by the design on the model with the new block (an invalid weight)
+    good = IMLMS([0.5], 2, 1, 1, 0.0, 0.0, n_beta=3, alpha0=[1.6, -0.8],
+                 beta0=[[[1.0]], [[-0.5]], [[0.2]]])
+    with pytest.raises(ValueError, match="rho"):
+        add_mode(m, good, None, DESIGN, -1.0, SupervisorConfig())
+    assert m.n_blocks == 1 and m.n == 1 and len(m.blocks) == 1
 
 
 def test_add_mode_classifies_an_uncontrollable_block():

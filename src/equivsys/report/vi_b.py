@@ -109,15 +109,18 @@ def vi_b_rows(runs: dict | None = None, values: dict | None = None) -> list[list
         ok = abs(w - exact) <= 0.05 * exact
         rows.append([f"VI-B {col} identified mode frequency (rad/unit)", th, round(w, 3),
                      f"{w - th:+.3f}", "within 5 % of exact" if ok else "missed"])
-    siso = min(vals["exact-3"]["sigma_c"], vals["IMLMS-3"]["sigma_c"])
+    # like with like: the exact MIMO loop against SISO exact-3, the IMLMS-built one against
+    # SISO IMLMS-3 (both over the window after the last change)
     ex = mimo_sigma(runs["mimo-exact"])
     im = mimo_sigma(runs["mimo"], "100_150s")
-    rows.append(["VI-B MIMO sigma_c per output, exact model", THESIS_MIMO["mimo-exact"],
-                 round(ex, 3), "", "below SISO" if ex < siso else "not below SISO"])
-    rows.append(["VI-B MIMO sigma_c per output, IMLMS-built (100-150)", THESIS_MIMO["mimo"],
-                 round(im, 3), "",
-                 ("exact < IMLMS < SISO" if ex < im < siso else
-                  "above SISO: not reproduced (docs/chapter6.md)" if im >= siso else
+    s_ex, s_im = vals["exact-3"]["sigma_c"], vals["IMLMS-3"]["sigma_c"]
+    rows.append(["VI-B MIMO sigma_c per output, exact model (SISO exact-3 "
+                 f"{s_ex:.3f})", THESIS_MIMO["mimo-exact"], round(ex, 3), "",
+                 "below SISO" if ex < s_ex else "not below SISO"])
+    rows.append(["VI-B MIMO sigma_c per output, IMLMS-built, 100-150 (SISO IMLMS-3 "
+                 f"{s_im:.3f})", THESIS_MIMO["mimo"], round(im, 3), "",
+                 ("exact < IMLMS, below SISO" if ex < im < s_im else
+                  "above SISO: not reproduced (docs/chapter6.md)" if im >= s_im else
                   "IMLMS not above exact")])
     return rows
 

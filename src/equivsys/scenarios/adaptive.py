@@ -14,6 +14,7 @@ import numpy as np
 from equivsys.controller import AdaptiveController
 from equivsys.identify import IMLMS, LMS
 from equivsys.models import discretize, theoretical_arma
+from equivsys.probe import probe_schedule
 from equivsys.scenarios.closed_loop import (
     build_compensator,
     continuous_plant,
@@ -95,6 +96,16 @@ def controller_from_scenario(scenario) -> AdaptiveController:
     if "n_beta" in idf and update != "realize":
         raise ScenarioError(f"{src}: identifier.n_beta: only used with [adaptive] update = "
                             f"'realize' (with {update!r} the model fixes the numerator order)")
+    # the IMLMS options of every stage (supervise.stages); without per-stage step sizes every
+    # stage uses the common mu
+    imlms_opts = {k: idf[k] for k in ("p", "mu_alpha", "mu_beta", "alpha0", "y_scale",
+                                      "u_scale", "normalization", "guard") if k in idf}
+    imlms_opts.setdefault("mu_alpha", mu)
+    imlms_opts.setdefault("mu_beta", mu)
+    try:
+        probe_schedule(d.get("probe"), m, dt)  # checked here so the error names the file
+    except ValueError as exc:
+        raise ScenarioError(f"{src}: {exc}") from exc
     try:
         if update == "gamma":
             from equivsys.models import StateSpace
@@ -104,17 +115,19 @@ def controller_from_scenario(scenario) -> AdaptiveController:
             ident = LMS(nominal.n, m, r, mu, mu_alpha=mu_a, mu_beta=idf.get("mu_beta", mu),
                         alpha0=nominal.alpha, beta0=nominal.beta, **common)
         elif update == "increment":
-            from equivsys.supervise.stages import stage_value
+            from equivsys.supervise.stages import stage_option
 
             known = model.alpha()
             p = idf.get("p", 2)
-            a0 = idf.get("alpha0")
-            a0 = np.zeros(p) if a0 is None else np.asarray(stage_value(a0, 0, p)).reshape(p)
+            a0 = stage_option(imlms_opts, "alpha0", 0, p)
+            a0 = np.zeros(p) if a0 is None else np.asarray(a0, dtype=float).reshape(p)
             # start at the current model unless a numerator is given (prior_numerator)
             b0 = idf.get("beta0")
             b0 = prior_numerator(known_numerator(model), a0) if b0 is None else b0
-            ident = IMLMS(known, p, m, r, stage_value(idf.get("mu_alpha", mu), 0, p),
-                          stage_value(idf.get("mu_beta", mu), 0, 1), n_beta=known.size + p,
+            # stage 0 keeps the IMLMS's own guard; later stages restart with guard "count"
+            # (supervise.stages.next_stage), the step sizes come from the same options
+            ident = IMLMS(known, p, m, r, stage_option(imlms_opts, "mu_alpha", 0, p),
+                          stage_option(imlms_opts, "mu_beta", 0, p), n_beta=known.size + p,
                           alpha0=a0, beta0=b0, **common)
         else:
             n = idf.get("n", 2 * len(plant_modes(scenario)))
@@ -128,20 +141,12 @@ def controller_from_scenario(scenario) -> AdaptiveController:
         design["A_continuous"] = np.asarray(continuous_plant(scenario).A)
     cmd = d.get("command", {})
     mcfg = d.get("merit", {})
-    imlms_opts = {k: idf[k] for k in ("p", "mu_alpha", "mu_beta", "alpha0", "y_scale",
-                                      "u_scale", "normalization", "guard") if k in idf}
-    try:
-        return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
-                                  update=update, merit_normalization=mcfg.get("normalization",
-                                                                              "y_amp"),
-                                  numerator=ad.get("numerator", "adaptive"),
-                                  window=(ad.get("window_min", 400),
-                                          ad.get("window_max", 1000)),
-                                  imlms_options=imlms_opts, probe=d.get("probe"))
-    except ValueError as exc:
-        if str(exc).startswith("probe"):
-            raise ScenarioError(f"{src}: {exc}") from exc
-        raise
+    return AdaptiveController(model, comp, ident, sup, design, dt, cmd.get("y_amp", 1.0),
+                              update=update,
+                              merit_normalization=mcfg.get("normalization", "y_amp"),
+                              numerator=ad.get("numerator", "adaptive"),
+                              window=(ad.get("window_min", 400), ad.get("window_max", 1000)),
+                              imlms_options=imlms_opts, probe=d.get("probe"))
 
 
 def run_adaptive(scenario: Scenario, seed: int, progress=None):

@@ -171,7 +171,10 @@ class Simulation:
         """
         stop = self.N if until is None else min(int(until), self.N)
         every = max(1, self.N // 100)
-        fast = getattr(self, "compiled", True) and _compiled.supported(self)
+        allow = getattr(self, "compiled", True)
+        fast = allow and _compiled.supported(self)
+        # a known probe input keeps the run on the per-sample path until it has stopped
+        waiting = allow and not fast and not getattr(self.controller, "probe_finished", True)
         while self.k < stop:
             k = self.k
             if fast:
@@ -179,6 +182,9 @@ class Simulation:
                 _compiled.advance(self, min(stop, (k // every + 1) * every))
             else:
                 self._sample()
+                if waiting and self.controller.probe_finished:
+                    waiting = False
+                    fast = _compiled.supported(self)
             if progress is not None:
                 if fast:
                     progress(self.k, self.N)

@@ -26,11 +26,9 @@ import numpy as np
 import scipy.linalg
 
 from equivsys.models import ArmaModel, StateSpace, combine_denominators, discretize
-from equivsys.realize.modal import modal_coordinates  # re-exported (controller, calibrations)
 
 __all__ = ["Block", "ModalModel", "split_increment", "split_with_known", "known_numerator",
-           "prior_numerator", "realize_block", "gamma_from_numerator", "continuous_input_matrix",
-           "modal_coordinates"]
+           "prior_numerator", "realize_block", "gamma_from_numerator", "continuous_input_matrix"]
 
 
 @dataclass

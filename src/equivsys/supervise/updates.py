@@ -13,6 +13,7 @@ decision's event. None of them changes its arguments, so a rejected update (a
   part's numerator held, realized alone and appended as a modal block, possibly classified
   as sensor noise (uncontrollable).
 * :func:`remove_mode`: the last block dropped.
+* :func:`redesign_regulator`: the regulator only, on the same model (figs V-3, V-4).
 
 :func:`design_checked` is the design all of them end in: the compensator of spec 02 section 7
 on the new model, refused unless its regulator and estimator are stable on that model.
@@ -37,8 +38,8 @@ from equivsys.supervise.assembly import (
 )
 from equivsys.supervise.checks import pole_zero_issues
 
-__all__ = ["design_checked", "check_issues", "update_gamma", "update_realize", "add_mode",
-           "remove_mode", "poles_json"]
+__all__ = ["design_checked", "check_issues", "redesign_regulator", "update_gamma",
+           "update_realize", "add_mode", "remove_mode", "poles_json", "continuous_b11"]
 
 
 def poles_json(p) -> list[list[float]]:
@@ -103,11 +104,54 @@ def design_checked(Phi, Gamma, H, design: dict, rho: float, *, Q=None, noise=Non
                               Qu=design.get("Qu"), noise_states=noise or None,
                               disturbance_states=disturbance or None,
                               setpoint=design.get("setpoint", "pinv"))
+    _check_stable(comp)
+    return comp
+
+
+def _check_stable(comp: Compensator) -> None:
+    # the regulator is judged on the states it regulates: noise and disturbance modes are
+    # uncontrollable and keep their own (possibly undamped) eigenvalues in Phi - Gamma C
     p = list(comp.regulated_states)
     reg = np.linalg.eigvals(comp.Phi[np.ix_(p, p)] - comp.Gamma[p] @ comp.C[:, p])
     if np.max(np.abs(reg)) >= 1.0 or np.max(np.abs(comp.estimator_poles())) >= 1.0:
         raise ValueError("designed loop is not stable on its model")
-    return comp
+
+
+def redesign_regulator(comp: Compensator, rho: float, design: dict, *, Q=None) -> Compensator:
+    """"Redesign the regulator only" (figs V-3, V-4): new C and F on the same model and K.
+
+    Parameters
+    ----------
+    comp : Compensator
+        The installed compensator (not changed).
+    rho : float
+        The new regulator output weight (fig V-3 raises it by ``g_rho`` each time).
+    design : dict
+        ``[design]`` settings (``Qu``).
+    Q : array_like, shape (n, n), optional
+        State weight, scaled like ``rho`` by the caller.
+
+    Returns
+    -------
+    Compensator
+        Its estimate starts from ``comp``'s.
+
+    Raises
+    ------
+    ValueError
+        The Riccati equation has no stabilizing solution, or the regulator is not stable on
+        the model.
+
+    Examples
+    --------
+    >>> comp = design_checked([[0.9]], [[0.1]], [[1.0]], {"rho_filter": 10.0}, 1.0)
+    >>> new = redesign_regulator(comp, 10.0, {})
+    >>> bool(new.C[0, 0] > comp.C[0, 0])
+    True
+    """
+    new = comp.with_regulator(rho, Q=Q, Qu=design.get("Qu"))
+    _check_stable(new)
+    return new
 
 
 def check_issues(issues: list[str], mode: str, info: dict) -> None:
@@ -143,9 +187,32 @@ def check_issues(issues: list[str], mode: str, info: dict) -> None:
         info["pole_zero_issues"] = issues
 
 
-def _b11(design: dict, G, dt: float) -> float:
+def continuous_b11(design: dict, Gamma, dt: float) -> float:
+    """b_11 of the continuous input matrix equivalent to a discrete ``Gamma`` (VI-A, fig VI-2).
+
+    Parameters
+    ----------
+    design : dict
+        ``[design]`` settings; ``A_continuous`` (shape (n, n)) is the known continuous
+        dynamics. Without it the result is NaN.
+    Gamma : array_like, shape (n, m)
+        Discrete input matrix (ZOH).
+    dt : float
+        Sample period, s.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> round(continuous_b11({"A_continuous": [[-0.5]]}, [[0.380650]], 0.2), 4)
+    2.0
+    >>> continuous_b11({}, [[1.0]], 0.1)
+    nan
+    """
     A_c = design.get("A_continuous")
-    return float("nan") if A_c is None else float(continuous_input_matrix(A_c, G, dt)[0, 0])
+    return float("nan") if A_c is None else float(continuous_input_matrix(A_c, Gamma, dt)[0, 0])
 
 
 def update_gamma(model: ModalModel, beta, design: dict, rho: float, cfg, *, Q=None):
@@ -191,7 +258,7 @@ def update_gamma(model: ModalModel, beta, design: dict, rho: float, cfg, *, Q=No
     Phi, _, H = model.assemble()
     G = gamma_from_numerator(Phi, H, beta)
     new = ModalModel([Block(Phi, G, H, "identified Gamma", known=True)], model.dt)
-    info["b11"] = _b11(design, G, model.dt)
+    info["b11"] = continuous_b11(design, G, model.dt)
     return design_checked(Phi, G, H, design, rho, Q=Q), new, info
 
 
