@@ -172,6 +172,13 @@ def neg_real(z) -> bool:
     return any(abs(p.imag) < 1e-12 and p.real < 0 for p in z)
 
 
+def _keep(cands):
+    """Candidates ``(outside_5pct, sigma, freq_error, ...)``: those within 5 % and the one kept
+    (lowest sigma within 5 %, else the smallest frequency error)."""
+    ok = [c for c in cands if not c[0]]
+    return ok, (min(ok, key=lambda c: c[1]) if ok else min(cands, key=lambda c: c[2]))
+
+
 def mode_freq(add) -> float:
     return float(max(abs(r.imag) for r in add)) if add else float("nan")
 
@@ -216,8 +223,7 @@ def search_imlms(T, stage, design):
                           float(ma), float(mb), f))
     if not cands:
         return None, None, ["stage 1: no stable loop with an added mode in the grid"]
-    ok = [c for c in cands if not c[0]]
-    c1 = min(ok, key=lambda c: c[1]) if ok else min(cands, key=lambda c: c[2])
+    ok, c1 = _keep(cands)
     notes.append(f"stage 1: {len(cands)} of {IM_MU_ALPHA.size * IM_MU_BETA.size} settings "
                  f"stable with an added mode, {len(ok)} within 5 % of 1.0; kept mu_alpha1 "
                  f"{c1[3]:.3g}, mu_beta {c1[4]:.3g}: omega {c1[5]:.3f}, sigma_c stage 2 "
@@ -235,8 +241,7 @@ def search_imlms(T, stage, design):
         idf = {"mu_alpha": [c1[3], 0.0, 2.0, 0.0], "mu_beta": [c1[4], 0.005]}
         return idf, run(scenario_data("spacecraft-model-building", T, stage, design,
                                       identifier=idf), T), notes
-    ok = [c for c in cands if not c[0]]
-    c2 = min(ok, key=lambda c: c[1]) if ok else min(cands, key=lambda c: c[2])
+    ok, c2 = _keep(cands)
     notes.append(f"stage 2: {len(cands)} stable with two added modes, {len(ok)} within 5 % of "
                  f"2.52; kept mu_alpha [{', '.join(f'{v:.3g}' for v in c2[3]['mu_alpha'])}], "
                  f"mu_beta [{', '.join(f'{v:.3g}' for v in c2[3]['mu_beta'])}]: omega "
