@@ -199,8 +199,21 @@ def test_plant_takes_foreign_continuous_plants_and_refuses_a_feed_through():
 def test_unusable_foreign_systems_are_refused_by_name():
     with pytest.raises(ValueError, match="unspecified sample period"):
         as_state_space(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], True))
-    with pytest.raises(TypeError, match="expected a state space"):
-        as_state_space(control.tf([1.0], [1.0, 1.0]), "plant")
+    with pytest.raises(TypeError, match="^plant: expected a state space"):
+        as_state_space(control.frd([1.0, 2.0], [1.0, 2.0]), "plant")
+    with pytest.raises(ValueError, match="^plant: cannot realize the transfer function"):
+        as_state_space(control.tf([1.0, 0.0, 0.0], [1.0, 1.0]), "plant")  # improper
+
+
+def test_a_python_control_transfer_function_is_realized():
+    """control.TransferFunction becomes a state space with the same transfer matrix."""
+    for dt in (None, DT):
+        tf = control.tf([1.0, 0.5], [1.0, 0.3, 2.0], dt if dt else 0)
+        ss = as_state_space(tf)
+        assert ss.dt == dt
+        x = 1j * W if dt is None else np.exp(1j * W * dt)
+        np.testing.assert_allclose(ss.evaluate(x)[:, 0, 0], ctl_response(tf, dt)[:, 0, 0],
+                                   rtol=1e-10)
     with pytest.raises(ValueError, match="ss_discrete: expected a discrete"):
         theoretical_arma(control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
 

@@ -274,8 +274,9 @@ def as_state_space(sys: Any, name: str = "sys", *,
     ----------
     sys : StateSpace, control.StateSpace or scipy.signal.StateSpace
         The system (a scipy ``lti``/``dlti`` transfer function or zero-pole-gain form is
-        converted with its ``to_ss()``). ``C`` becomes ``H`` and the feed-through ``D``
-        becomes ``L``, never dropped.
+        converted with its ``to_ss()``, a python-control ``TransferFunction`` with
+        ``control.ss``). ``C`` becomes ``H`` and the feed-through ``D`` becomes ``L``, never
+        dropped.
     name : str
         Argument name used in error messages.
     discrete : bool, optional
@@ -305,6 +306,14 @@ def as_state_space(sys: Any, name: str = "sys", *,
     else:
         if _library(sys) == "scipy" and not hasattr(sys, "A") and hasattr(sys, "to_ss"):
             sys = sys.to_ss()
+        if _library(sys) == "control" and not is_state_space(sys) and hasattr(sys, "den"):
+            import control
+
+            try:
+                sys = control.ss(sys)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{name}: cannot realize the transfer function as a state "
+                                 f"space ({exc})") from None
         if not is_state_space(sys):
             raise TypeError(f"{name}: expected a state space (equivsys, python-control or "
                             f"scipy.signal StateSpace), got {_type_name(sys)}")

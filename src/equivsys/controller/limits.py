@@ -22,6 +22,13 @@ compensator -- so that every controller a user builds has finite limits:
 
 With the protective rules off, an unset ``u_limit`` and ``y_limit`` are infinite (the thesis's
 reproductions) and only ``loss_limit`` is derived.
+
+:func:`model_gain` is the model's gain ``g`` (output units per input unit) that a controller
+built for a nominal model (:mod:`equivsys.controller.for_model`) scales its design weights by:
+the largest singular value of the DC gain ``H (I - Phi)^-1 Gamma`` (:func:`dc_gain`), or, when
+the model has a pole at z = 1 (a rigid body, an integrator: no DC gain), of the frequency
+response at half the slowest non-zero natural frequency of its poles (``|ln z|`` radians per
+sample; ``pi / 100`` per sample when every pole is at z = 1).
 """
 
 from __future__ import annotations
@@ -30,7 +37,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Limits", "default_limits", "Y_FACTOR", "LOSS_FACTOR", "U_FACTOR", "EXTREME_FACTOR"]
+__all__ = ["Limits", "default_limits", "reference_control", "dc_gain", "model_gain", "Y_FACTOR",
+           "LOSS_FACTOR", "U_FACTOR", "EXTREME_FACTOR"]
 
 #: ``y_limit`` per unit command amplitude.
 Y_FACTOR = 10.0
@@ -74,16 +82,81 @@ def reference_control(Phi, Gamma, H, F, y_amp: float) -> float:
     1.0
     """
     Phi, Gamma, H, F = (np.atleast_2d(np.asarray(a, float)) for a in (Phi, Gamma, H, F))
-    n = Phi.shape[0]
     step = float(np.max(np.sum(np.abs(F), axis=1))) * y_amp
     steady = 0.0
-    M = np.eye(n) - Phi
-    if np.linalg.cond(M) < 1e10:  # no pole at z = 1: the DC gain exists
-        G1 = H @ np.linalg.solve(M, Gamma)
+    G1 = dc_gain(Phi, Gamma, H)
+    if G1 is not None:
         Ginv = np.linalg.pinv(G1)
         steady = float(np.max(np.sum(np.abs(Ginv), axis=1))) * y_amp
     ref = max(step, steady)
     return ref if np.isfinite(ref) else 0.0
+
+
+def dc_gain(Phi, Gamma, H) -> np.ndarray | None:
+    """The DC gain ``H (I - Phi)^-1 Gamma`` of a discrete model, or None when it has a pole at
+    z = 1 (``I - Phi`` condition number 1e10 or more).
+
+    Parameters
+    ----------
+    Phi, Gamma, H : array_like, shapes (n, n), (n, m), (r, n)
+        The discrete model.
+
+    Returns
+    -------
+    ndarray, shape (r, m), or None
+
+    Examples
+    --------
+    >>> dc_gain([[0.5]], [[1.0]], [[1.0]]).tolist()
+    [[2.0]]
+    >>> dc_gain([[1.0]], [[1.0]], [[1.0]]) is None
+    True
+    """
+    Phi, Gamma, H = (np.atleast_2d(np.asarray(a, float)) for a in (Phi, Gamma, H))
+    M = np.eye(Phi.shape[0]) - Phi
+    if not np.linalg.cond(M) < 1e10:  # a pole at z = 1: no DC gain
+        return None
+    return H @ np.linalg.solve(M, Gamma)
+
+
+def model_gain(Phi, Gamma, H) -> float:
+    """The gain ``g`` of a discrete model (module docstring), output units per input unit.
+
+    Parameters
+    ----------
+    Phi, Gamma, H : array_like, shapes (n, n), (n, m), (r, n)
+        The discrete model.
+
+    Returns
+    -------
+    float
+        ``g > 0``.
+
+    Raises
+    ------
+    ValueError
+        The gain is zero or not finite (no input reaches an output).
+
+    Examples
+    --------
+    >>> model_gain([[0.5]], [[1.0]], [[2.0]])  # DC gain 2 / (1 - 0.5)
+    4.0
+    >>> round(model_gain([[1.0]], [[0.1]], [[1.0]]), 4)  # an integrator, at pi/100 per sample
+    3.1832
+    """
+    Phi, Gamma, H = (np.atleast_2d(np.asarray(a, float)) for a in (Phi, Gamma, H))
+    G = dc_gain(Phi, Gamma, H)
+    if G is None:
+        theta = np.abs(np.log(np.linalg.eigvals(Phi).astype(complex)))
+        theta = theta[theta >= 1e-6]
+        w = 0.5 * float(np.min(theta)) if theta.size else np.pi / 100.0
+        z = np.exp(1j * w)
+        G = H @ np.linalg.solve(z * np.eye(Phi.shape[0]) - Phi, Gamma)
+    g = float(np.linalg.norm(G, 2)) if G.size else 0.0
+    if not (np.isfinite(g) and g > 0):
+        raise ValueError(f"model: its gain is {g:g} (no input reaches an output); expected a "
+                         f"model whose inputs move its outputs")
+    return g
 
 
 def default_limits(u_limit, y_limit, loss_limit, protect: bool, y_amp: float,

@@ -24,8 +24,9 @@ from equivsys.sim.signals import command_pulse, pulsed_wave, square_wave, step, 
 from equivsys.supervise.assembly import Block, ModalModel
 from equivsys.systems import chain_modes, mass_spring_chain, modal_plant
 
-__all__ = ["sample_period", "continuous_plant", "plant_modes", "design_model", "initial_model",
-           "build_compensator", "build_command", "build_input", "build_plant_and_sensor"]
+__all__ = ["sample_period", "run_length", "continuous_plant", "nominal_model", "plant_modes",
+           "design_model", "initial_model", "build_compensator", "build_command", "build_input",
+           "build_plant_and_sensor"]
 
 
 def sample_period(scenario: Scenario) -> float:
@@ -50,6 +51,82 @@ def sample_period(scenario: Scenario) -> float:
     return 1.0 / option(scenario, "sampling", "rate_hz")
 
 
+def run_length(scenario: Scenario) -> float:
+    """``sampling.duration_s``, which only a simulation needs.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated scenario.
+
+    Returns
+    -------
+    float
+        Run length, s.
+
+    Raises
+    ------
+    ScenarioError
+        The file gives no ``duration_s`` (it can build a controller, not run).
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import load_scenario
+    >>> run_length(load_scenario("helicopter-failure"))
+    200.0
+    """
+    v = option(scenario, "sampling", "duration_s")
+    if v is None:
+        raise ScenarioError(f"{scenario.source}: sampling.duration_s: required to simulate "
+                            f"(building a controller does not need it)")
+    return float(v)
+
+
+def _system(p: dict) -> StateSpace:
+    """The continuous system of a ``[plant]`` or ``[model]`` table."""
+    if "chain" in p:
+        c = p["chain"]
+        return mass_spring_chain(c["masses"], c["springs"], c["zeta"], c["actuators"],
+                                 c["sensors"])
+    if "modes" in p:
+        return modal_plant(p["modes"])
+    return StateSpace(p["A"], p["B"], p["H"])
+
+
+def nominal_model(scenario: Scenario) -> StateSpace:
+    """The nominal model of ``[model]`` (the one an adaptive controller is built for).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Validated scenario with a ``[model]`` table.
+
+    Returns
+    -------
+    StateSpace
+        Continuous model.
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import load_scenario
+    >>> nominal_model(load_scenario("oscillator-gain-loss")).poles().round(4).tolist()
+    [(-0.04+1.9996j), (-0.04-1.9996j)]
+    """
+    if "model" not in scenario.data:
+        raise ScenarioError(f"{scenario.source}: model: required (the nominal model)")
+    try:
+        return _system(scenario.data["model"])
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"{scenario.source}: model: {exc}") from exc
+
+
+def _plant_table(scenario: Scenario) -> dict:
+    if "plant" not in scenario.data:
+        raise ScenarioError(f"{scenario.source}: plant: required to simulate (the true plant; "
+                            f"[model] is only the controller's nominal model)")
+    return scenario.data["plant"]
+
+
 def continuous_plant(scenario: Scenario, modes: Sequence[int] | None = None) -> StateSpace:
     """The scenario's continuous plant (before any fault): matrices, modes or chain.
 
@@ -72,18 +149,12 @@ def continuous_plant(scenario: Scenario, modes: Sequence[int] | None = None) -> 
     >>> ss.n, ss.m, ss.r
     (6, 1, 1)
     """
-    p = scenario.data["plant"]
+    p = _plant_table(scenario)
     if modes is not None:
         if "modes" not in p:
             raise ScenarioError(f"{scenario.source}: plant: mode subsets need the modal form")
         return modal_plant([p["modes"][i - 1] for i in modes])
-    if "chain" in p:
-        c = p["chain"]
-        return mass_spring_chain(c["masses"], c["springs"], c["zeta"], c["actuators"],
-                                 c["sensors"])
-    if "modes" in p:
-        return modal_plant(p["modes"])
-    return StateSpace(p["A"], p["B"], p["H"])
+    return _system(p)
 
 
 def plant_modes(scenario: Scenario) -> list[dict]:
@@ -105,7 +176,7 @@ def plant_modes(scenario: Scenario) -> list[dict]:
     >>> [round(m["omega"], 3) for m in plant_modes(load_scenario("spacecraft-lms-3"))]
     [0.0, 1.0, 2.52]
     """
-    p = scenario.data["plant"]
+    p = _plant_table(scenario)
     if "chain" in p:
         c = p["chain"]
         return chain_modes(c["masses"], c["springs"], c["zeta"], c["actuators"], c["sensors"])

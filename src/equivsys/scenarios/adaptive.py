@@ -49,8 +49,9 @@ def run_adaptive(scenario: Scenario, seed: int,
     from equivsys.scenarios.build import build_simulation
     from equivsys.scenarios.closed_loop import finish_closed_loop
 
-    if "supervisor" not in scenario.data:
-        raise ScenarioError(f"{scenario.source}: supervisor: required for an adaptive run")
+    if not ({"supervisor", "model"} & set(scenario.data)):
+        raise ScenarioError(f"{scenario.source}: supervisor: required for an adaptive run "
+                            f"(or a [model] to build the controller for)")
     sim = build_simulation(scenario, seed)
     sim.run(progress=progress)
     return finish_closed_loop(scenario, sim)

@@ -33,8 +33,9 @@ from typing import Any
 import numpy as np
 
 from equivsys.controller import AdaptiveController
+from equivsys.controller.for_model import adaptive_identifier
 from equivsys.identify import IMLMS, LMS, RLS
-from equivsys.models import StateSpace, discretize, theoretical_arma
+from equivsys.models import discretize, theoretical_arma
 from equivsys.probe import probe_schedule
 from equivsys.scenarios._build_plant import (
     build_command,
@@ -44,18 +45,21 @@ from equivsys.scenarios._build_plant import (
     continuous_plant,
     design_model,
     initial_model,
+    nominal_model,
     plant_modes,
+    run_length,
     sample_period,
 )
 from equivsys.scenarios.loader import Scenario, ScenarioError, option, validate
 from equivsys.sim.loop import Simulation
 from equivsys.sim.signals import sample_times
-from equivsys.supervise.assembly import ModalModel, known_numerator, prior_numerator
+from equivsys.supervise.assembly import ModalModel
 from equivsys.supervise.config import SupervisorConfig
 from equivsys.supervise.merit import MeritTracker
 from equivsys.supervise.stages import stage_option
 
-__all__ = ["sample_period", "continuous_plant", "plant_modes", "design_model", "initial_model",
+__all__ = ["sample_period", "run_length", "continuous_plant", "nominal_model", "plant_modes",
+           "design_model", "initial_model",
            "build_compensator", "build_command", "build_input", "build_plant_and_sensor",
            "identifier_options", "build_identifier", "build_adaptive_identifier",
            "build_supervisor", "build_controller", "build_simulation"]
@@ -195,7 +199,7 @@ def build_adaptive_identifier(scenario: Scenario,
     src = scenario.source
     update = option(scenario, "adaptive", "update")
     model = initial_model(scenario) if model is None else model
-    Phi, G, H = model.assemble()
+    _, G, H = model.assemble()
     r, m = H.shape[0], G.shape[1]
     common = identifier_options(scenario)
     mu = option(scenario, "identifier", "mu")
@@ -204,24 +208,21 @@ def build_adaptive_identifier(scenario: Scenario,
                             f"'realize' (with {update!r} the model fixes the numerator order)")
     try:
         if update == "gamma":
-            nominal = theoretical_arma(StateSpace(Phi, G, H, dt=common["dt"]))
-            mu_a = 0.0 if option(scenario, "adaptive", "hold_denominator") else \
-                _step(scenario, "mu_alpha")
-            return LMS(nominal.n, m, r, mu, mu_alpha=mu_a, mu_beta=_step(scenario, "mu_beta"),
-                       alpha0=nominal.alpha, beta0=nominal.beta, **common)
+            return adaptive_identifier(
+                model, "gamma", mu=mu, mu_alpha=_step(scenario, "mu_alpha"),
+                mu_beta=_step(scenario, "mu_beta"),
+                hold_denominator=option(scenario, "adaptive", "hold_denominator"), **common)
         if update == "increment":
             opts = _imlms_options(scenario)
-            known, p = model.alpha(), opts["p"]
-            a0 = stage_option(opts, "alpha0", 0, p)
-            a0 = np.zeros(p) if a0 is None else np.asarray(a0, dtype=float).reshape(p)
-            # start at the current model unless a numerator is given (prior_numerator)
-            b0 = option(scenario, "identifier", "beta0")
-            b0 = prior_numerator(known_numerator(model), a0) if b0 is None else b0
+            p = opts["p"]
+            # starts at the current model unless a numerator is given (prior_numerator);
             # stage 0 keeps the IMLMS's own guard; the later stages restart with guard
             # "count" (supervise.stages.next_stage), with the step sizes of the same options
-            return IMLMS(known, p, m, r, stage_option(opts, "mu_alpha", 0, p),
-                         stage_option(opts, "mu_beta", 0, p), n_beta=known.size + p,
-                         alpha0=a0, beta0=b0, **common)
+            return adaptive_identifier(
+                model, "increment", mu_alpha=stage_option(opts, "mu_alpha", 0, p),
+                mu_beta=stage_option(opts, "mu_beta", 0, p), p=p,
+                alpha0=stage_option(opts, "alpha0", 0, p),
+                beta0=option(scenario, "identifier", "beta0"), **common)
         n = option(scenario, "identifier", "n")
         return LMS(continuous_plant(scenario).n if n is None else n, m, r, mu,
                    n_beta=option(scenario, "identifier", "n_beta"),
@@ -289,6 +290,8 @@ def build_controller(scenario: Scenario | dict) -> AdaptiveController:
     if isinstance(scenario, dict):
         scenario = validate(scenario)
     d, src = scenario.data, scenario.source
+    if "model" in d:
+        return _controller_for_model(scenario)
     if "adaptive" not in d or "supervisor" not in d:
         raise ScenarioError(f"{src}: adaptive, supervisor: required for an adaptive controller")
     sup = build_supervisor(scenario)
@@ -313,6 +316,28 @@ def build_controller(scenario: Scenario | dict) -> AdaptiveController:
                               window=(option(scenario, "adaptive", "window_min"),
                                       option(scenario, "adaptive", "window_max")),
                               imlms_options=_imlms_options(scenario), probe=d.get("probe"))
+
+
+def _controller_for_model(scenario: Scenario) -> AdaptiveController:
+    """The controller of a ``[model]`` scenario: :meth:`AdaptiveController.for_model` on the
+    nominal model, with the file's ``[supervisor]`` and ``[design]`` keys replacing the derived
+    settings."""
+    d = scenario.data
+    model = nominal_model(scenario)
+    design = dict(d["design"]) if "design" in d else None
+    if design is not None:
+        design["setpoint"] = option(scenario, "design", "setpoint")
+    try:
+        return AdaptiveController.for_model(
+            model, sample_period(scenario), y_amp=option(scenario, "command", "y_amp"),
+            known_modes=option(scenario, "model", "known_modes"),
+            identifier=option(scenario, "model", "identifier"),
+            mu=option(scenario, "model", "mu"), supervisor=d.get("supervisor"), design=design,
+            probe=d.get("probe"))
+    except (TypeError, ValueError) as exc:
+        msg = str(exc)
+        where = "" if msg.split(":")[0] in ("supervisor", "design", "probe") else "model."
+        raise ScenarioError(f"{scenario.source}: {where}{msg}") from exc
 
 
 def build_simulation(scenario: Scenario, seed: int) -> Simulation:
@@ -342,11 +367,10 @@ def build_simulation(scenario: Scenario, seed: int) -> Simulation:
     """
     d = scenario.data
     dt = sample_period(scenario)
-    t = sample_times(option(scenario, "sampling", "rate_hz"),
-                     option(scenario, "sampling", "duration_s"))
+    t = sample_times(option(scenario, "sampling", "rate_hz"), run_length(scenario))
     plant, sensor = build_plant_and_sensor(scenario, seed)
     command = build_command(scenario, t, plant.r)
-    if "supervisor" in d:
+    if "supervisor" in d or "model" in d:
         return Simulation(plant, build_controller(scenario), command, sensor=sensor)
     comp = build_compensator(scenario)
     if comp.r != plant.r or comp.m != plant.m:

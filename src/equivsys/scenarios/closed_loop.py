@@ -105,7 +105,8 @@ def finish_closed_loop(scenario: Scenario, sim: Simulation) -> tuple[Record, Any
                     option(scenario, "command", "y_amp"),
                     option(scenario, "merit", "normalization"),
                     ctl.limits.y_limit if adaptive else None,
-                    EXTREME_FACTOR * ctl.limits.loss_limit if adaptive else np.inf)
+                    EXTREME_FACTOR * ctl.limits.loss_limit if adaptive else np.inf,
+                    window_s=ctl.cfg.decision_interval_s if adaptive else None)
     metrics["ended_early_at_s"] = (float(rec.t[-1]) if getattr(sim, "ended_early", False)
                                    and rec.t.size else None)
     if adaptive:
@@ -145,7 +146,7 @@ def run_closed_loop(scenario: Scenario, seed: int,
 
 def score(scenario: Scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float,
           y_amp: float, normalization: str, y_limit: float | None = None,
-          y_extreme: float = np.inf) -> dict[str, Any]:
+          y_extreme: float = np.inf, window_s: float | None = None) -> dict[str, Any]:
     """Metrics of a closed-loop record: sigma_c per window and closed-loop roots.
 
     Parameters
@@ -171,6 +172,9 @@ def score(scenario: Scenario, rec: Record, comp: Compensator, ss: StateSpace, dt
     y_extreme : float
         The controller's skip threshold (``EXTREME_FACTOR * loss_limit``): readings beyond
         it are not counted against ``y_limit``.
+    window_s : float, optional
+        The decision window of the divergence verdict (default: the scenario's
+        ``[supervisor] decision_interval_s``, else 1 s).
 
     Returns
     -------
@@ -181,8 +185,9 @@ def score(scenario: Scenario, rec: Record, comp: Compensator, ss: StateSpace, dt
     """
     if y_limit is None or not np.isfinite(y_limit):
         y_limit = Y_FACTOR * y_amp
-    sup = scenario.data.get("supervisor", {})
-    window = max(1, int(round(float(sup.get("decision_interval_s", 1.0)) / dt)))
+    if window_s is None:
+        window_s = float(scenario.data.get("supervisor", {}).get("decision_interval_s", 1.0))
+    window = max(1, int(round(float(window_s) / dt)))
     div = {"y_amp": y_amp, "2y_amp": 2 * y_amp, "none": 1.0}.get(normalization)
 
     def sig(mask):

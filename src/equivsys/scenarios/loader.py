@@ -214,57 +214,90 @@ def _validate_table(d, table: Table, path: str, src: str):
             raise ScenarioError(f"{src}: {path}.{key}: required key is missing")
 
 
-def _cross_checks(d: dict, src: str) -> None:
-    plant = d["plant"]
+def _check_system(plant: dict, table: str, src: str) -> int:
+    """Check one system table (``[plant]`` or ``[model]``): its order."""
     has_abh = all(k in plant for k in ("A", "B", "H"))
     if "chain" in plant:
         ch = plant["chain"]
         need = ("masses", "springs", "zeta", "actuators", "sensors")
         for key in need:
             if key not in ch:
-                raise ScenarioError(f"{src}: plant.chain.{key}: required key is missing")
+                raise ScenarioError(f"{src}: {table}.chain.{key}: required key is missing")
         for key in ch:
             if key not in need:
-                raise ScenarioError(f"{src}: plant.chain.{key}: unknown key (expected {need})")
+                raise ScenarioError(f"{src}: {table}.chain.{key}: unknown key (expected {need})")
         if any(k in plant for k in ("A", "B", "H", "modes")):
-            raise ScenarioError(f"{src}: plant: give one of A/B/H, modes or chain")
+            raise ScenarioError(f"{src}: {table}: give one of A/B/H, modes or chain")
         nm = len(ch["masses"]) if isinstance(ch["masses"], list) else 0
         if nm < 2 or not isinstance(ch["springs"], list) or len(ch["springs"]) != nm - 1:
-            raise ScenarioError(f"{src}: plant.chain: expected N >= 2 masses and N - 1 springs")
+            raise ScenarioError(f"{src}: {table}.chain: expected N >= 2 masses and N - 1 "
+                                f"springs")
         for key in ("actuators", "sensors"):
             v = ch[key]
             if not isinstance(v, list) or not v or any(
                     not isinstance(i, int) or not 1 <= i <= nm for i in v):
-                raise ScenarioError(f"{src}: plant.chain.{key}: expected mass indices 1..{nm}")
-        n = 2 * nm
-    elif "modes" in plant:
+                raise ScenarioError(f"{src}: {table}.chain.{key}: expected mass indices "
+                                    f"1..{nm}")
+        return 2 * nm
+    if "modes" in plant:
         if any(k in plant for k in ("A", "B", "H")):
-            raise ScenarioError(f"{src}: plant: give either A, B, H or modes, not both")
-        n = 2 * len(plant["modes"])
-    elif has_abh:
+            raise ScenarioError(f"{src}: {table}: give either A, B, H or modes, not both")
+        return 2 * len(plant["modes"])
+    if has_abh:
         A, B, H = plant["A"], plant["B"], plant["H"]
         n = len(A)
         if len(A[0]) != n:
-            raise ScenarioError(f"{src}: plant.A: expected a square matrix, got {n} x {len(A[0])}")
+            raise ScenarioError(f"{src}: {table}.A: expected a square matrix, got {n} x "
+                                f"{len(A[0])}")
         if len(B) != n:
-            raise ScenarioError(f"{src}: plant.B: expected {n} rows (like A), got {len(B)}")
+            raise ScenarioError(f"{src}: {table}.B: expected {n} rows (like A), got {len(B)}")
         if len(H[0]) != n:
             raise ScenarioError(
-                f"{src}: plant.H: expected {n} columns (like A), got {len(H[0])}"
+                f"{src}: {table}.H: expected {n} columns (like A), got {len(H[0])}"
             )
-    else:
-        raise ScenarioError(f"{src}: plant: expected A, B and H, or modes")
+        return n
+    raise ScenarioError(f"{src}: {table}: expected A, B and H, or modes")
+
+
+def _io_sizes(sys: dict) -> tuple[int, int] | None:
+    """``(m, r)`` of a checked A/B/H or modes table (modes are SISO); None for a chain."""
+    if "B" in sys and "H" in sys:
+        return len(sys["B"][0]), len(sys["H"])
+    return (1, 1) if "modes" in sys else None
+
+
+def _cross_checks(d: dict, src: str) -> None:
+    plant = d.get("plant", {})
+    n = _check_system(plant, "plant", src) if "plant" in d else 0
+    if "supervisor" in d and "model" not in d and "logic" not in d["supervisor"]:
+        # with a [model] the logic is derived (AdaptiveController.for_model)
+        raise ScenarioError(f"{src}: supervisor.logic: required key is missing")
+    if "model" in d:
+        _check_system(d["model"], "model", src)
+        if d["kind"] != "closed-loop":
+            raise ScenarioError(f"{src}: model: the nominal model of an adaptive controller; "
+                                f"only in a closed-loop scenario")
+        for t in ("adaptive", "compensator", "identifier"):
+            if t in d:
+                raise ScenarioError(f"{src}: {t}: not used with [model] (the controller is "
+                                    f"built by AdaptiveController.for_model; set its "
+                                    f"identifier and step size in [model])")
+        m_mr, p_mr = _io_sizes(d["model"]), _io_sizes(plant)
+        if m_mr is not None and p_mr is not None and m_mr != p_mr:
+            raise ScenarioError(f"{src}: model: has {m_mr[0]} inputs and {m_mr[1]} outputs, "
+                                f"the plant {p_mr[0]} and {p_mr[1]}")
     if "x0" in plant and len(plant["x0"]) != n:
         raise ScenarioError(f"{src}: plant.x0: expected {n} entries, got {len(plant['x0'])}")
     s = d["sampling"]
-    n_samples = s["rate_hz"] * s["duration_s"]
+    duration = s.get("duration_s", math.inf)
+    n_samples = s["rate_hz"] * s.get("duration_s", 0.0)
     if n_samples > MAX_SAMPLES:
         raise ScenarioError(
             f"{src}: sampling: run of {n_samples:.0f} samples exceeds the limit {MAX_SAMPLES}"
         )
     ev = d.get("evaluation", {})
     for t in ev.get("at_s", []):
-        if t > s["duration_s"]:
+        if t > duration:
             raise ScenarioError(
                 f"{src}: evaluation.at_s: time {t} is beyond the run (duration_s = "
                 f"{s['duration_s']})"
@@ -278,7 +311,7 @@ def _cross_checks(d: dict, src: str) -> None:
         if i > n_modes:
             raise ScenarioError(f"{src}: identifier.known_modes: plant has no mode {i}")
     for i, f in enumerate(d.get("faults", [])):
-        if f["t"] > s["duration_s"]:
+        if f["t"] > duration:
             raise ScenarioError(
                 f"{src}: faults[{i}].t: time {f['t']} is beyond the run (duration_s = "
                 f"{s['duration_s']})"
@@ -322,7 +355,8 @@ def validate(data: dict, source: str = "<scenario>") -> Scenario:
             raise ScenarioError(f"{source}: {key}: unknown key (expected one of {sorted(SCHEMA)})")
     for key, spec in SCHEMA.items():
         if key not in data:
-            if spec.required:
+            # the plant is simulated; a file with a [model] may only build a controller
+            if spec.required or (key == "plant" and "model" not in data):
                 what = "table" if isinstance(spec, Table) else "key"
                 raise ScenarioError(f"{source}: {key}: required {what} is missing")
             continue

@@ -275,14 +275,15 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     seed = int(option(scenario, "seed") if seed is None else seed)
-    if "probe" in scenario.data and "supervisor" not in scenario.data:
+    if "probe" in scenario.data and not ({"supervisor", "model"} & set(scenario.data)):
         raise ScenarioError(f"{scenario.source}: probe: only an adaptive controller "
-                            f"([supervisor]) adds a probe input")
+                            f"([supervisor] or [model]) adds a probe input")
     from equivsys.scenarios.build import (
         build_identifier,
         build_input,
         build_simulation,
         continuous_plant,
+        run_length,
         sample_period,
     )
 
@@ -292,8 +293,7 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
                                stop_at)
     rng = np.random.default_rng(seed)
     dt = sample_period(scenario)
-    t = sample_times(option(scenario, "sampling", "rate_hz"),
-                     option(scenario, "sampling", "duration_s"))
+    t = sample_times(option(scenario, "sampling", "rate_hz"), run_length(scenario))
     u, w = build_input(scenario, t, rng)
     Y, _ = simulate_open_loop(continuous_plant(scenario), dt, u, w,
                               option(scenario, "plant", "x0"))

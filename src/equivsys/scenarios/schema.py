@@ -132,13 +132,38 @@ SCHEMA: dict[str, Key | Table] = {
                 doc="white noise added to the held input"
             ),
         },
-        required=True,
-        doc="continuous LTI plant",
+        doc="the true continuous LTI plant, simulated (required, except in a file with a "
+            "[model] that only builds a controller)",
+    ),
+    "model": Table(
+        {
+            "A": Key("matrix", doc="continuous dynamics matrix (n, n)"),
+            "B": Key("matrix", doc="continuous input matrix (n, m)"),
+            "H": Key("matrix", doc="output matrix (r, n)"),
+            "modes": Key("table-list", item=_MODE, doc="modal form (3.26)-(3.28) instead of A/B/H"),
+            "known_modes": Key("int-list",
+                               doc="1-based modes the design model starts with and the IMLMS "
+                                   "holds fixed, numbered by natural frequency "
+                                   "(equivsys.controller.for_model.nominal_modes; default: all)"),
+            "identifier": Key("str", choices=("lms", "imlms"),
+                              doc="'lms': denominator held, Gamma re-estimated (VI-A, fig V-3); "
+                                  "'imlms': modes added (VI-B, fig V-4); default: 'lms' when "
+                                  "every mode is known, else 'imlms'"),
+            "mu": Key("float", positive=True,
+                      doc="LMS step size in YNORM/UNORM units (default: the rule of "
+                          "equivsys.controller.for_model)"),
+        },
+        doc="the nominal model the adaptive controller is built for, by "
+            "AdaptiveController.for_model (every setting derived from it; [supervisor] and "
+            "[design] keys given replace the derived ones); the true plant is [plant]. Not "
+            "with [adaptive], [compensator] or [identifier]",
     ),
     "sampling": Table(
         {
             "rate_hz": Key("float", required=True, positive=True, doc="sample rate, Hz"),
-            "duration_s": Key("float", required=True, positive=True, doc="run length, s"),
+            "duration_s": Key("float", positive=True,
+                              doc="run length, s (needed to simulate; building a controller "
+                                  "does not need it)"),
         },
         required=True,
         doc="sampling and run length",
@@ -327,8 +352,9 @@ SCHEMA: dict[str, Key | Table] = {
     ),
     "supervisor": Table(
         {
-            "logic": Key("str", required=True, choices=("restructure", "model-building", "none"),
-                         doc="figure V-3, figure V-4, or no adaptation"),
+            "logic": Key("str", choices=("restructure", "model-building", "none"),
+                         doc="figure V-3, figure V-4, or no adaptation (required, except with a "
+                             "[model]: derived)"),
             "decision_interval_s": Key("float", nonneg=True, doc="time between decisions"),
             "wait_s": Key("float", nonneg=True, doc="T_wait after a failure or the start"),
             "rewait_s": Key("float", doc="wait after later changes (negative: wait_s)"),
