@@ -71,9 +71,14 @@ def venv(wheel, tmp_path_factory):
 
 
 def clean_env(tmp: Path) -> dict:
+    """The test session's environment without its import paths. The generated kernels and
+    numba's cache are the session's own (a kernel is a file named by its source's digest;
+    compiling them all again is what made this test slow); the package's own functions are
+    cached under their new paths, so they compile afresh from the new environment."""
+    from equivsys._codegen import kernel_dir
+
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-    env["NUMBA_CACHE_DIR"] = str(tmp / "numba-cache")
-    env["EQUIVSYS_KERNEL_DIR"] = str(tmp / "kernels")
+    env["EQUIVSYS_KERNEL_DIR"] = str(kernel_dir())
     env["MPLBACKEND"] = "Agg"
     return env
 

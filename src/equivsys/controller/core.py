@@ -48,7 +48,6 @@ from numpy.typing import ArrayLike
 
 from equivsys.controller import step as _k
 from equivsys.controller.consistency import check_parts
-from equivsys.controller.holder import StateHolder
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
 from equivsys.design import Compensator
@@ -66,7 +65,7 @@ from equivsys.supervise.stages import next_stage
 __all__ = ["AdaptiveController"]
 
 #: Decision-tick rows the compiled step buffers before Python drains them into the trace.
-TRACE_BUFFER = 1024
+TRACE_BUFFER = 4096
 
 _CF, _CI = _k.CF, _k.CI
 _TRACE_KEYS = ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")
@@ -267,8 +266,8 @@ class AdaptiveController:
             wst, self._conv.compiled_state, self._div.compiled_state, self._cf, self._ci,
             self._last_pred, self._probe_u, tt, ts, tth, np.zeros(f.r), np.zeros(f.r), th,
             np.zeros(3))
-        self._holder = StateHolder(self._state)
         self._kernels = _k.kernels(self._state)
+        self._holder = self._kernels.make_holder(self._state)
 
     @property
     def compiled_state(self) -> _k.AdaptiveState:
@@ -286,7 +285,12 @@ class AdaptiveController:
         :attr:`compiled_state` by one sample (generated from the formulas of
         :mod:`equivsys.controller.step`; the simulator's compiled loop inlines the same
         formulas)."""
-        return self._kernels.step
+        return self._compiled_step
+
+    def _compiled_step(self, state: _k.AdaptiveState, y: np.ndarray, y_com: np.ndarray,
+                       u: np.ndarray) -> int:
+        kern = _k.kernels(state)
+        return int(kern.entry(kern.make_holder(state), y, y_com, u, False))
     @property
     def limits(self) -> Limits:
         """``u_limit``, ``y_limit`` and ``loss_limit`` in force (given or derived:
@@ -460,7 +464,7 @@ class AdaptiveController:
             if not np.isfinite(ycb).all():  # before the probe's schedule moves on
                 raise ValueError(f"y_com: entries must be finite, got {ycb.tolist()}")
             self._probe_sample(self.probe)
-        status = self._kernels.step_entry(self._holder, yb, ycb, u)
+        status = self._kernels.entry(self._holder, yb, ycb, u, False)
         if status:
             u = self.after_step(status, yb, ycb, u)
         return u
@@ -529,7 +533,7 @@ class AdaptiveController:
                                         f"{self.limits.loss_limit:.3g}"})
         if status & _k.PENDING:
             u = self._protect_action(t, kk, y, u)
-            status |= int(self._kernels.tail_entry(self._holder))
+            status |= int(self._kernels.entry(self._holder, self._ybuf, self._ycbuf, u, True))
         self._drain(self._state)
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",

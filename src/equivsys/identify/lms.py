@@ -129,8 +129,6 @@ class LmsSnapshot(NamedTuple):
 
 
 
-
-fixed_size(LmsSnapshot, "cnt")
 class _LmsCore(RecursiveFilter):
     """Shared body of LMS and IMLMS: an LMS on the output prefiltered by a fixed denominator."""
 

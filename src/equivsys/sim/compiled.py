@@ -222,10 +222,7 @@ def loop_chunk(k0, k1, kp0, dtp, ps, ss, has_sensor, has_sn, Zs, has_pn, Zp, cs,
             for q in range(r):
                 e[q] = y[q] - ym[q]
             rms_add(ms_s, ms_c, ms_buf, w, 1, e)
-        if has_pn:
-            plant_advance(ps, ua, Zp[i], drive)
-        else:
-            plant_advance(ps, ua, z0, drive)
+        plant_advance(ps, ua, Zp, i, drive)  # (Zp is read only with process noise)
         L_t[k] = t
         for q in range(r):
             L_y[k, q] = y[q]

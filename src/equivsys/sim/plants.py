@@ -121,8 +121,9 @@ def plant_saturate(ps, u, ua):
 
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
-def plant_advance(ps, ua, z, drive):
-    """Hold the applied input ``ua`` (+ process noise ``noise * z``) over one sample."""
+def plant_advance(ps, ua, Z, i, drive):
+    """Hold the applied input ``ua`` (+ process noise ``noise * Z[i]``, the row of this
+    sample's unit draws; ``Z`` is not read without process noise) over one sample."""
     x, P1, P2, H, lo, hi, noise, flags, h, scratch = ps
     m = ua.shape[0]
     has_lo = flags[0] != 0
@@ -131,7 +132,7 @@ def plant_advance(ps, ua, z, drive):
         drive[j] = clip(ua[j], lo[j], hi[j], has_lo, has_hi)
     if flags[4] != 0:
         for j in range(m):
-            drive[j] = drive[j] + noise[j] * z[j]
+            drive[j] = drive[j] + noise[j] * Z[i, j]
     if flags[2] != 0:
         rk2_step(P1, P2, x, drive, h[0], flags[3], scratch[1], scratch[2], scratch[3],
                  scratch[4])
@@ -140,8 +141,8 @@ def plant_advance(ps, ua, z, drive):
 
 
 @nb.njit(cache=True, nogil=True)
-def _advance(ps, ua, z, drive):
-    plant_advance(ps, ua, z, drive)
+def _advance(ps, ua, Z, i, drive):
+    plant_advance(ps, ua, Z, i, drive)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -420,7 +421,7 @@ class Plant:
         ua = self.saturate(u)
         st = self._st
         z = self._noise_rng().standard_normal(self.m) if st.flags[4] else self._drive
-        _advance(st, np.ascontiguousarray(ua), z, self._drive)
+        _advance(st, np.ascontiguousarray(ua), z.reshape(1, self.m), 0, self._drive)
         self.k += 1
         return ua
 

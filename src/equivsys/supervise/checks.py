@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from equivsys._codegen import fixed_size, formula
+from equivsys._codegen import formula
 from equivsys.design.checks import mode_controllability
 from equivsys.models import ArmaModel
 
@@ -52,7 +52,6 @@ class ConvState(NamedTuple):
 
 
 
-fixed_size(ConvState, "ci", "cf")
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
 def conv_push(buf, ci, th):
@@ -218,7 +217,6 @@ class DivState(NamedTuple):
 
 
 
-fixed_size(DivState, "di", "df")
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
 def div_update(di, df, sigma_lms, th):
