@@ -8,7 +8,7 @@ import pytest
 
 from equivsys import AdaptiveController
 from equivsys.scenarios import ScenarioError, build_controller, load_scenario, validate
-from equivsys.scenarios.build import build_simulation, nominal_model
+from equivsys.scenarios.build import build_simulation, continuous_plant, nominal_model
 from equivsys.scenarios.runner import run_scenario
 from equivsys.systems import modal_plant
 
@@ -39,8 +39,8 @@ def test_the_model_and_the_plant_are_separate():
     d = variant(plant={"modes": [{"omega": 2.5, "zeta": 0.1, "b": 3.0, "h": 1.0}]})
     sc = validate(d, "sep.toml")
     assert nominal_model(sc).poles().round(4).tolist() == [-0.04 + 1.9996j, -0.04 - 1.9996j]
+    np.testing.assert_allclose(np.abs(continuous_plant(sc).poles()), [2.5, 2.5])
     sim = build_simulation(sc, 1)
-    np.testing.assert_allclose(np.abs(np.linalg.eigvals(sim.plant._A)), [2.5, 2.5])
     # the controller is the one built for the model, whatever the plant
     np.testing.assert_array_equal(sim.controller.compensator.K,
                                   build_controller(load_scenario("oscillator-gain-loss"))
@@ -86,6 +86,8 @@ def test_a_thesis_scenario_builds_its_controller_without_a_duration():
 
 @pytest.mark.parametrize("changes, msg", [
     ({"plant": None, "model": None}, r"plant: required table is missing"),
+    ({"model": None, "supervisor": {"wait_s": 5.0}}, r"supervisor.logic: required key is "
+                                                     r"missing \(without a \[model\]\)"),
     ({"adaptive": {"update": "gamma"}}, r"adaptive: not used with \[model\]"),
     ({"compensator": {"source": "design"}}, r"compensator: not used with \[model\]"),
     ({"identifier": {"type": "lms"}}, r"identifier: not used with \[model\]"),
@@ -108,7 +110,7 @@ def test_bad_model_tables_are_refused_by_name(changes, msg):
 @pytest.mark.parametrize("model, msg", [
     (OSC["model"] | {"known_modes": [2]}, r"^bad.toml: model.known_modes: mode 2 does not "
                                           r"exist"),
-    ({"A": [[-1.0]], "B": [[0.0]], "H": [[1.0]]}, r"^bad.toml: model.model: its gain is 0"),
+    ({"A": [[-1.0]], "B": [[0.0]], "H": [[1.0]]}, r"^bad.toml: model: its gain is 0"),
 ])
 def test_a_model_that_cannot_be_built_names_the_key(model, msg):
     with pytest.raises(ScenarioError, match=msg):

@@ -246,58 +246,35 @@ class AdaptiveController:
                   probe: dict[str, Any] | None = None) -> AdaptiveController:
         """A ready controller for a nominal model of one's own plant (no scenario file).
 
-        Every setting is derived from the model, ``dt`` and ``y_amp`` by the rules of
-        :mod:`equivsys.controller.for_model` (modal blocks in output units, design weights
-        scaled by the model's gain, identifier scales and step sizes from the signal scales,
-        decision timers from the slowest mode, protective rules on with finite limits);
-        :func:`~equivsys.controller.for_model.plan_for_model` shows them without building.
+        Every setting is derived by the rules of :mod:`equivsys.controller.for_model`, whose
+        :func:`~equivsys.controller.for_model.plan_for_model` (same arguments) shows them
+        without building; its docstring details each argument.
 
         Parameters
         ----------
         model : StateSpace, control.StateSpace, control.TransferFunction or scipy.signal.lti/dlti
-            The nominal model, ``m`` inputs and ``r`` outputs, strictly proper (no
-            feed-through): continuous (discretized with a zero-order hold at ``dt``) or
-            discrete with sample period ``dt``.
+            Nominal model, strictly proper; continuous (zero-order hold at ``dt``) or discrete
+            at ``dt``.
         dt : float
-            Sample period, s (> 0).
+            Sample period, s.
         y_amp : float
-            Command amplitude, output units (> 0).
+            Command amplitude, output units.
         known_modes : sequence of int, optional
-            1-based numbers of the modes the design model starts with and the IMLMS holds
-            fixed, as :func:`~equivsys.controller.for_model.nominal_modes` numbers them (by
-            natural frequency); default all.
+            1-based modes (:func:`~equivsys.controller.nominal.nominal_modes`) held fixed;
+            default all.
         identifier : {"lms", "imlms"}, optional
-            ``"lms"``: the denominator held, Gamma re-estimated (section VI-A, figure V-3);
-            ``"imlms"``: modes added over the known ones (section VI-B, figure V-4). Default
-            ``"lms"`` when every mode is known, else ``"imlms"``.
-        u_limit : float, optional
-            Control magnitude limit, input units (default ``10 u_ref``,
-            :mod:`equivsys.controller.limits`).
-        y_limit : float, optional
-            Output magnitude beyond which the compensator is replaced, output units (default
-            ``10 y_amp``).
+            Gamma update (section VI-A) or modes added (section VI-B).
+        u_limit, y_limit : float, optional
+            Control and output limits (default :mod:`equivsys.controller.limits`).
         mu : float, optional
-            LMS step size in YNORM/UNORM units (default ``MU / n_w``).
-        supervisor : dict, optional
-            :class:`~equivsys.supervise.config.SupervisorConfig` fields replacing the derived
-            ones.
-        design : dict, optional
-            ``rho_filter``, ``rho_regulator``, ``Q``, ``Qu``, ``setpoint`` replacing the
-            derived weights (chapter V).
-        probe : dict, optional
-            Known probe input (:func:`~equivsys.probe.probe_schedule`).
+            LMS step size in YNORM/UNORM units.
+        supervisor, design, probe : dict, optional
+            Settings replacing the derived ones; a known probe input.
 
         Returns
         -------
         AdaptiveController
-            Its ``step(y, y_com)`` takes ``y``, ``y_com`` of shape (r,) and returns ``u`` of
-            shape (m,).
-
-        Raises
-        ------
-        TypeError, ValueError
-            A bad argument, named (a model that is not a system, a discrete model at another
-            sample period, an unknown mode number, ...).
+            ``step(y, y_com)``: shapes (r,), (r,) to ``u`` of shape (m,).
 
         Examples
         --------
@@ -306,8 +283,6 @@ class AdaptiveController:
         ...                                    y_amp=1.0)
         >>> ctl.update_kind, ctl.cfg.logic, ctl.cfg.protect
         ('gamma', 'restructure', True)
-        >>> u = ctl.step([0.0], [1.0]); u.shape
-        (1,)
         """
         plan = plan_for_model(model, dt, y_amp=y_amp, known_modes=known_modes,
                               identifier=identifier, u_limit=u_limit, y_limit=y_limit, mu=mu,

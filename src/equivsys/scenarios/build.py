@@ -335,8 +335,10 @@ def _controller_for_model(scenario: Scenario) -> AdaptiveController:
             mu=option(scenario, "model", "mu"), supervisor=d.get("supervisor"), design=design,
             probe=d.get("probe"))
     except (TypeError, ValueError) as exc:
+        # name the scenario key: for_model's own arguments are keys of [model]
         msg = str(exc)
-        where = "" if msg.split(":")[0] in ("supervisor", "design", "probe") else "model."
+        head = msg.split(":")[0].split(".")[0]
+        where = "model." if head in ("known_modes", "identifier", "mu") else ""
         raise ScenarioError(f"{scenario.source}: {where}{msg}") from exc
 
 

@@ -27,10 +27,11 @@ def _toml(v: Any) -> str:
 
 
 def _key_line(name: str, k: Key, default: Any = None) -> str:
-    req = "required" if k.required else "optional"
+    req = ("required" if k.required else
+           f"required unless [{k.required_unless}]" if k.required_unless else "optional")
     extra = f"; one of {', '.join(repr(c) for c in k.choices)}" if k.choices else ""
     cons = "; > 0" if k.positive else ("; >= 0" if k.nonneg else "")
-    shown = "" if k.required else _toml(default)
+    shown = "" if k.required or k.required_unless else _toml(default)
     return f"| `{name}` | {k.kind} | {req}{extra}{cons} | {shown} | {k.doc} |"
 
 
@@ -78,7 +79,9 @@ def schema_markdown() -> str:
         else:
             out.append(_key_line(name, spec, spec.default))
     for name, spec in tables:
-        out += ["", f"## [{name}]", "", spec.doc + (" (required)" if spec.required else ""), ""]
+        need = (" (required)" if spec.required else
+                f" (required unless [{spec.required_unless}])" if spec.required_unless else "")
+        out += ["", f"## [{name}]", "", spec.doc + need, ""]
         if spec.defaults_in:
             out += [f"Defaults: those of `{spec.defaults_in}`.", ""]
         owner = _owner_defaults(spec)

@@ -269,9 +269,13 @@ def _io_sizes(sys: dict) -> tuple[int, int] | None:
 def _cross_checks(d: dict, src: str) -> None:
     plant = d.get("plant", {})
     n = _check_system(plant, "plant", src) if "plant" in d else 0
-    if "supervisor" in d and "model" not in d and "logic" not in d["supervisor"]:
-        # with a [model] the logic is derived (AdaptiveController.for_model)
-        raise ScenarioError(f"{src}: supervisor.logic: required key is missing")
+    for tname, spec in SCHEMA.items():  # keys required unless another table is there
+        if not isinstance(spec, Table) or tname not in d:
+            continue
+        for key, k in spec.keys.items():
+            if k.required_unless and key not in d[tname] and k.required_unless not in d:
+                raise ScenarioError(f"{src}: {tname}.{key}: required key is missing (without "
+                                    f"a [{k.required_unless}])")
     if "model" in d:
         _check_system(d["model"], "model", src)
         if d["kind"] != "closed-loop":
@@ -355,8 +359,8 @@ def validate(data: dict, source: str = "<scenario>") -> Scenario:
             raise ScenarioError(f"{source}: {key}: unknown key (expected one of {sorted(SCHEMA)})")
     for key, spec in SCHEMA.items():
         if key not in data:
-            # the plant is simulated; a file with a [model] may only build a controller
-            if spec.required or (key == "plant" and "model" not in data):
+            unless = getattr(spec, "required_unless", "")
+            if spec.required or (unless and unless not in data):
                 what = "table" if isinstance(spec, Table) else "key"
                 raise ScenarioError(f"{source}: {key}: required {what} is missing")
             continue

@@ -50,6 +50,9 @@ class Key:
     default : object, optional
         The value the builders use when the key is absent. None: the key has no default (it
         is off, or its value is derived from other keys, as ``doc`` says).
+    required_unless : str
+        A top-level table whose presence makes the key optional (its value then derived);
+        without that table the key is required. Empty: ``required`` alone decides.
 
     Examples
     --------
@@ -65,6 +68,7 @@ class Key:
     doc: str = ""
     item: Table | None = None
     default: Any = None
+    required_unless: str = ""
 
 
 @dataclass(frozen=True)
@@ -82,6 +86,9 @@ class Table:
     defaults_in : str, optional
         Dotted name of the object that holds the defaults of this table's keys, for the tables
         whose defaults are not declared here (``[supervisor]``, ``[probe]``).
+    required_unless : str
+        A top-level table whose presence makes this table optional; without it the table is
+        required. Empty: ``required`` alone decides.
 
     Examples
     --------
@@ -94,6 +101,7 @@ class Table:
     required: bool = False
     doc: str = ""
     defaults_in: str = ""
+    required_unless: str = ""
 
 
 _MODE = Table(
@@ -132,8 +140,9 @@ SCHEMA: dict[str, Key | Table] = {
                 doc="white noise added to the held input"
             ),
         },
-        doc="the true continuous LTI plant, simulated (required, except in a file with a "
-            "[model] that only builds a controller)",
+        required_unless="model",
+        doc="the true continuous LTI plant, simulated; a file with a [model] and no [plant] "
+            "only builds a controller",
     ),
     "model": Table(
         {
@@ -353,8 +362,9 @@ SCHEMA: dict[str, Key | Table] = {
     "supervisor": Table(
         {
             "logic": Key("str", choices=("restructure", "model-building", "none"),
-                         doc="figure V-3, figure V-4, or no adaptation (required, except with a "
-                             "[model]: derived)"),
+                         required_unless="model",
+                         doc="figure V-3, figure V-4, or no adaptation (with a [model]: "
+                             "derived)"),
             "decision_interval_s": Key("float", nonneg=True, doc="time between decisions"),
             "wait_s": Key("float", nonneg=True, doc="T_wait after a failure or the start"),
             "rewait_s": Key("float", doc="wait after later changes (negative: wait_s)"),
