@@ -11,16 +11,16 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from equivsys import AdaptiveController, StateSpace
+from equivsys import AdaptiveController, ArmaModel, StateSpace
 from equivsys.controller import for_model as fm
 from equivsys.controller.limits import LOSS_FACTOR, U_FACTOR, Y_FACTOR, dc_gain, model_gain
 from equivsys.identify import IMLMS, LMS
-from equivsys.models import discretize
+from equivsys.models import discretize, theoretical_arma
 from equivsys.sim.loop import Simulation
 from equivsys.sim.plants import Fault, Plant
 from equivsys.sim.sensors import Sensor
 from equivsys.sim.signals import command_pulse, sample_times
-from equivsys.systems import mass_spring_chain, modal_plant
+from equivsys.systems import arma_from_control, mass_spring_chain, modal_plant
 
 DT = 0.05
 NUM, DEN = [4.0], [1.0, 0.08, 4.0]  # 2 rad/s, zeta .02, DC gain 1
@@ -49,10 +49,12 @@ CONTINUOUS = {
     "control.StateSpace": lambda: control.ss(control.tf(NUM, DEN)),
     "scipy lti (transfer function)": lambda: scipy.signal.lti(NUM, DEN),
     "scipy StateSpace": lambda: scipy.signal.StateSpace(*scipy.signal.tf2ss(NUM, DEN)),
+    "equivsys ArmaModel (s domain)": lambda: arma_from_control(control.tf(NUM, DEN)),
 }
 DISCRETE = {
     "equivsys discrete": lambda: discretize(OSC, DT),
     "control discrete": lambda: control.c2d(control.tf(NUM, DEN), DT, "zoh"),
+    "equivsys ArmaModel (z domain)": lambda: theoretical_arma(discretize(OSC, DT)),
     "scipy dlti": lambda: scipy.signal.dlti(*scipy.signal.cont2discrete(
         scipy.signal.tf2ss(NUM, DEN), DT, "zoh")[:4], dt=DT),
 }
@@ -75,6 +77,15 @@ def test_a_continuous_model_is_discretized_with_a_zero_order_hold():
     z = np.sort_complex(np.linalg.eigvals(Phi))
     np.testing.assert_allclose(z, np.sort_complex(np.linalg.eigvals(d.A)), atol=1e-12)
     np.testing.assert_allclose(dc_gain(Phi, G, H), dc_gain(d.A, d.B, d.H), rtol=1e-10)
+
+
+def test_a_continuous_mode_above_the_nyquist_frequency_is_refused():
+    """Sampled at dt, a mode at |Im s| >= pi / dt aliases: the ZOH model would misplace it."""
+    dt = 2.0  # pi / dt = 1.571 rad/s, below the 2 rad/s mode
+    with pytest.raises(ValueError, match=r"^dt: 2 s samples the model's mode at 2 rad/s at or "
+                                         r"above the Nyquist frequency"):
+        AdaptiveController.for_model(OSC, dt, y_amp=1.0)
+    AdaptiveController.for_model(OSC, 1.5, y_amp=1.0)  # pi / 1.5 = 2.09 rad/s: above the mode
 
 
 def test_discrete_model_at_another_sample_period_is_refused():
@@ -106,6 +117,11 @@ class _Duck:
     (StateSpace([[-1.0, 0.0], [0.0, -2.0]], [[1.0], [1.0]], [[1.0, 0.0]]), ValueError,
      r"^model: mode 2 \(poles z = .*\) does not reach the outputs"),
     (StateSpace([[-1.0]], [[0.0]], [[1.0]]), ValueError, r"^model: its gain is 0"),
+    # python-control gives a static gain no time base; named as what it is
+    (control.tf([2.0], [1.0]), ValueError, r"^model: a static gain \(no states\)"),
+    (ArmaModel([0.5], [[[1.0]]]), ValueError, r"^model: an ArmaModel with no sample period"),
+    (ArmaModel([0.5], [[[1.0]]], dt=DT, direct=[[1.0]]), ValueError,
+     r"^model: has a direct feed-through"),
 ])
 def test_a_bad_model_is_refused_by_name(model, exc, msg):
     with pytest.raises(exc, match=msg):
@@ -319,6 +335,25 @@ def test_a_mimo_and_a_non_square_model():
                                                          [0.0, 0.0, 1.0, 0.0]])
     ctl = AdaptiveController.for_model(tall, DT, y_amp=0.5)  # r > m: the pinv set point
     assert ctl.step([0.0, 0.0], [0.5, 0.5]).shape == (1,)
+
+
+@pytest.mark.parametrize("tf", [([1.0], [1.0, -0.5]), ([4.0], [1.0, -0.1, 4.0]),
+                                ([1.0], [1.0, 0.0, 0.0])],
+                         ids=["unstable real pole", "unstable oscillator", "double integrator"])
+def test_an_open_loop_unstable_model_gets_a_compensator_that_holds_it(tf):
+    """The chapter V design stabilizes the discrete nominal model (eqs 6.6/6.7 loop poles)."""
+    model = control.tf(*tf)
+    d = discretize(StateSpace.from_control(control.ss(model)), DT)
+    assert np.max(np.abs(np.linalg.eigvals(d.A))) >= 1.0
+    ctl = AdaptiveController.for_model(model, DT, y_amp=1.0)
+    assert np.max(np.abs(ctl.compensator.closed_loop_poles((d.A, d.B, d.H)))) < 1.0
+    assert np.all(np.isfinite(ctl.limits))
+
+
+def test_an_uncontrollable_unstable_mode_is_refused_by_name():
+    model = StateSpace([[-1.0, 0.0], [0.0, 0.5]], [[1.0], [0.0]], [[1.0, 1.0]])
+    with pytest.raises(ValueError, match=r"^design: \(Phi, Gamma\) is not stabilizable"):
+        AdaptiveController.for_model(model, DT, y_amp=1.0)
 
 
 def test_a_controller_for_a_model_saves_and_resumes_bit_for_bit(tmp_path):

@@ -314,6 +314,9 @@ def as_state_space(sys: Any, name: str = "sys", *,
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{name}: cannot realize the transfer function as a state "
                                  f"space ({exc})") from None
+        if _library(sys) == "control" and getattr(sys, "nstates", None) == 0:
+            # python-control gives a static gain no time base (dt None): name what it is
+            raise ValueError(f"{name}: a static gain (no states); expected a dynamic system")
         if not is_state_space(sys):
             raise TypeError(f"{name}: expected a state space (equivsys, python-control or "
                             f"scipy.signal StateSpace), got {_type_name(sys)}")

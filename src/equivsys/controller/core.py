@@ -252,7 +252,7 @@ class AdaptiveController:
 
         Parameters
         ----------
-        model : StateSpace, control.StateSpace, control.TransferFunction or scipy.signal.lti/dlti
+        model : StateSpace, ArmaModel, or a python-control or scipy.signal system
             Nominal model, strictly proper; continuous (zero-order hold at ``dt``) or discrete
             at ``dt``.
         dt : float

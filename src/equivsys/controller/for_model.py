@@ -1,10 +1,11 @@
 """A ready adaptive controller for a nominal model of one's own plant (no scenario file).
 
 :meth:`AdaptiveController.for_model <equivsys.controller.AdaptiveController.for_model>`
-delegates here. :func:`plan_for_model` turns a nominal model -- an equivsys, python-control or
-``scipy.signal`` system, continuous (discretized with a zero-order hold at ``dt``, the PHIGEN
-of Table I-2) or discrete at ``dt`` -- into every part of the controller of figures I-9 and
-V-2, each derived by a rule stated here:
+delegates here. :func:`plan_for_model` turns a nominal model -- an equivsys ``StateSpace`` or
+``ArmaModel`` (realized by the method of eqs 4.41-4.53), a python-control or ``scipy.signal``
+system; continuous (discretized with a zero-order hold at ``dt``, the PHIGEN of Table I-2,
+every mode below the Nyquist frequency ``pi / dt``) or discrete at ``dt`` -- into every part
+of the controller of figures I-9 and V-2, each derived by a rule stated here:
 
 The modes and their coordinates are those of :mod:`equivsys.controller.nominal`.
 
@@ -280,7 +281,7 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
 
     Parameters
     ----------
-    model : StateSpace, control.StateSpace, control.TransferFunction or scipy.signal.lti/dlti
+    model : StateSpace, ArmaModel, or a python-control or scipy.signal system
         The nominal model, ``m`` inputs and ``r`` outputs, strictly proper: continuous
         (discretized with a zero-order hold at ``dt``) or discrete with sample period ``dt``.
     dt : float

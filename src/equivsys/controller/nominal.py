@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from equivsys import systems
-from equivsys.models import StateSpace, discretize
+from equivsys.models import ArmaModel, StateSpace, discretize
+from equivsys.realize import realize
 from equivsys.realize.modal import modal_coordinates
 from equivsys.supervise.assembly import Block
 
@@ -124,9 +125,10 @@ def discrete_model(model: Any, dt: float) -> StateSpace:
 
     Parameters
     ----------
-    model : StateSpace, control.StateSpace, control.TransferFunction or scipy.signal.lti/dlti
+    model : StateSpace, ArmaModel, or a python-control or scipy.signal system
         The nominal model, strictly proper: continuous (discretized with a zero-order hold at
-        ``dt``) or discrete with sample period ``dt``.
+        ``dt``; every mode below the Nyquist frequency ``pi / dt``) or discrete with sample
+        period ``dt`` (an ArmaModel is realized, chapter IV).
     dt : float
         Sample period, s.
 
@@ -148,6 +150,8 @@ def discrete_model(model: Any, dt: float) -> StateSpace:
     >>> d.dt, d.n
     (0.05, 2)
     """
+    if isinstance(model, ArmaModel):
+        model = _arma_state_space(model)
     try:
         ss = systems.as_state_space(model, "model")
     except (TypeError, ValueError) as exc:
@@ -161,10 +165,28 @@ def discrete_model(model: Any, dt: float) -> StateSpace:
                              f"{ss.dt:g} s; give the model's own period, or a continuous "
                              f"model to be discretized at dt")
         return ss
+    s = ss.poles()
+    fast = s[np.abs(s.imag) >= math.pi / dt]
+    if fast.size:  # aliased by the sampling: the discrete model would misplace the mode
+        w = float(np.max(np.abs(fast.imag)))
+        raise ValueError(f"dt: {dt:g} s samples the model's mode at {w:.4g} rad/s at or above "
+                         f"the Nyquist frequency pi / dt = {math.pi / dt:.4g} rad/s; sample "
+                         f"faster than dt = {math.pi / w:.4g} s")
     try:
         return discretize(ss, dt)
     except ValueError as exc:
         raise ValueError(f"model: {exc}") from None
+
+
+def _arma_state_space(model: ArmaModel) -> StateSpace:
+    """A shared-denominator model's minimal realization (chapter IV, eqs 4.41-4.53)."""
+    if model.domain == "z" and model.dt is None:
+        raise ValueError("model: an ArmaModel with no sample period (dt=None); give it the "
+                         "sample period dt")
+    try:
+        return realize(model).to_state_space()
+    except (TypeError, ValueError, np.linalg.LinAlgError) as exc:
+        raise ValueError(f"model: cannot realize the ArmaModel ({exc})") from None
 
 
 def _blocks(Phi: np.ndarray) -> list[list[int]]:
@@ -277,7 +299,7 @@ def nominal_modes(model: Any, dt: float) -> list[NominalMode]:
 
     Parameters
     ----------
-    model : StateSpace, control.StateSpace, control.TransferFunction or scipy.signal.lti/dlti
+    model : StateSpace, ArmaModel, or a python-control or scipy.signal system
         The nominal model, continuous (discretized with a zero-order hold at ``dt``) or
         discrete with sample period ``dt``.
     dt : float
