@@ -31,7 +31,10 @@ def assert_same_record(a, b, n=None):
 
 
 def _strip(events):
-    return [{k: v for k, v in e.items()} for e in events]
+    """The events, a NaN entry (b11 without a continuous model, fig VI-2) as the string 'nan'
+    so that two equal records compare equal (NaN != NaN)."""
+    return [{k: "nan" if isinstance(v, float) and v != v else v for k, v in e.items()}
+            for e in events]
 
 
 def run_both(make, stops=None):
