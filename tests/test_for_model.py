@@ -368,7 +368,7 @@ def test_a_controller_for_a_model_saves_and_resumes_bit_for_bit(tmp_path):
         np.testing.assert_array_equal(ctl.step(y, yc), other.step(y, yc))
 
 
-# -- the oscillator of the tutorial (docs/tutorials/02_controller_for_your_model.py) ------------
+# -- the oscillator of the tutorial (docs/tutorials/03_controller_for_your_model.py) ------------
 
 def oscillator_ratio(seed: int, adapt: bool = True) -> float:
     """RMS(y_com - y) over the last 25 % of the run over that of the 25 % before the failure."""

@@ -16,7 +16,7 @@ command amplitude. We
 5. draw the figures;
 6. use ``known_modes`` for a model with a mode you do not trust.
 
-Run it with ``python docs/tutorials/02_controller_for_your_model.py``. Figures go to the folder
+Run it with ``python docs/tutorials/03_controller_for_your_model.py``. Figures go to the folder
 named by the environment variable ``EQUIVSYS_TUTORIAL_OUT`` (default: ``_out`` next to this
 file).
 """
