@@ -6,7 +6,7 @@ BASE   := $(VENV)/.installed-stamp
 DEV    := $(VENV)/.installed-dev-stamp
 OUT    ?= results
 
-.PHONY: demo test typecheck bench lint clean
+.PHONY: demo test docs typecheck bench lint clean
 
 # equivsys and its four dependencies (numpy, scipy, numba, matplotlib): what `make demo` needs
 $(BASE): pyproject.toml
@@ -22,6 +22,13 @@ $(BASE): pyproject.toml
 $(DEV): $(BASE)
 	@echo "==> installing the [dev] extra into $(VENV) (what make test needs)"
 	$(PY) -m pip install -e '.[dev]'
+	touch $@
+
+# the [docs] extra: Sphinx, numpydoc, MyST and the furo theme
+DOCS   := $(VENV)/.installed-docs-stamp
+$(DOCS): $(BASE)
+	@echo "==> installing the [docs] extra into $(VENV) (what make docs needs)"
+	$(PY) -m pip install -e '.[docs]'
 	touch $@
 
 demo: $(BASE)
@@ -40,6 +47,12 @@ test: $(DEV)
 	$(VENV)/bin/mypy
 	$(PY) -m pytest -q -n 2 --dist loadfile --doctest-modules src/equivsys tests
 
+# the site: docs/_build/html, every warning an error (the tutorials run on the first build and
+# are reused while neither they nor the package change)
+docs: $(DOCS)
+	$(PY) -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	@echo "==> the site is in docs/_build/html (open docs/_build/html/index.html)"
+
 typecheck: $(DEV)
 	$(VENV)/bin/mypy
 
@@ -50,4 +63,4 @@ lint: $(DEV)
 	$(VENV)/bin/ruff check src tests benchmarks research
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache docs/_build docs/api docs/gallery

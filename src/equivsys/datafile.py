@@ -196,7 +196,7 @@ def write_csv(path: str | os.PathLike, names: Sequence[str], data: ArrayLike,
     data : array_like, shape (N, len(names))
         Values.
     comments : sequence of str
-        Lines written first, each prefixed by ``# ``.
+        Lines written first, each prefixed by ``"# "``.
     fmt : str
         printf-style format of each value.
 

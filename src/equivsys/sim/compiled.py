@@ -58,6 +58,7 @@ __all__ = ["advance", "supported", "loop_chunk", "CHUNK", "NONFINITE", "HOLD"]
 CHUNK = 16384
 #: Status of a kernel that stopped before a non-finite measurement.
 NONFINITE = -1
+#: The status bit of a sample that Python completes (the protocol's HOLD).
 HOLD = protocol.HOLD
 
 #: Matrix entries (plant + compensator) above which the generic kernel is used.
@@ -117,7 +118,7 @@ class LoopScratch(NamedTuple):
 def loop_chunk(k0, k1, kp0, dtp, ps, ss, has_sensor, has_sn, Zs, has_pn, Zp, cs,
                nonfinite_ok, own_merit, ms, Ycom, Exc, has_exc, sc, L_t, L_y, L_yp, L_u,
                L_ym, L_yl, L_ml, L_mi, L_mc, MS, MC):
-    """Samples ``k0 .. k1 - 1`` of the loop (module docstring; the source of the generated
+    """Samples ``k0`` to ``k1 - 1`` of the loop (module docstring; the source of the generated
     kernels).
 
     Parameters

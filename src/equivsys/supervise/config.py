@@ -122,7 +122,7 @@ class SupervisorConfig:
         intervals in a row (always on; 0: never).
     renormalize : bool
         With ``protect``: when the identifier's parameters blow up, set its scales to the
-        largest |y| and |u| seen since its last restart, then restart it (section V-E.3).
+        largest ``|y|`` and ``|u|`` seen since its last restart, then restart it (section V-E.3).
     trace_limit : int
         Decision ticks kept in the controller's trace (older ones are dropped).
     protect_action : {"last-good", "open-loop"}

@@ -32,6 +32,7 @@ from equivsys.state import Reader, register
 __all__ = ["RunningRMS", "MeritTracker", "MeritState", "NORMALIZATIONS", "rms_add", "rms_of",
            "sigma_c_of", "rms_value", "sigma_values", "merit_reset", "LMS", "I", "C", "COM"]
 
+#: The normalizations of sigma_c, in the order of the ``norm`` codes of ``sigma_c_of``.
 NORMALIZATIONS = ("y_amp", "2y_amp", "rms", "none")
 
 #: Rows of the running sums: sigma_LMS, sigma_I, sigma_c and the command.
@@ -87,8 +88,8 @@ def rms_add(s, c, buf, w, row, e):
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
 def rms_of(s, n, w):
-    """The RMS of a running sum ``s`` of ``n`` squares over a window ``w`` (0: all);
-    0 before the first sample."""
+    """The RMS of a running sum ``s`` of ``n`` squares over a window ``w`` (0: all), or 0
+    before the first sample."""
     if w > 0 and n > w:
         n = w
     v = 0.0
