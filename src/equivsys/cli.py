@@ -381,6 +381,8 @@ def _add_reproduce(sub: Any, common: argparse.ArgumentParser) -> None:
                    help="output folder (default results)")
     p.add_argument("--calibrate", action="store_true",
                    help="rerun the Table 6.1 weight search first (table-6.1, chapter-6, all)")
+    p.add_argument("--report", action="store_true",
+                   help="write report.html for one target too (all always writes it)")
     p.set_defaults(func=_cmd_reproduce)
 
 
@@ -391,6 +393,8 @@ def _cmd_reproduce(args: argparse.Namespace, console: _Console) -> int:
     else:
         targets = [args.target]
     out = _writable_folder("--out", Path(args.out))
+    before = set(out.rglob("*.png"))
+    pages = {}
     for target in targets:
         mod, fn = REPRODUCTIONS[target]
         module = importlib.import_module(mod)
@@ -399,8 +403,14 @@ def _cmd_reproduce(args: argparse.Namespace, console: _Console) -> int:
 
             console.info(calibrate(out))
         t0 = time.monotonic()
-        console.info(getattr(module, fn)(out))
+        pages[target] = getattr(module, fn)(out)
+        console.info(pages[target])
         console.detail(f"({target}: {time.monotonic() - t0:.1f} s)")
+    if args.target == "all" or args.report:
+        from equivsys.reproduce.report_page import write_report
+
+        figures = sorted(set(out.rglob("*.png")) - before) or sorted(out.rglob("*.png"))
+        console.info(f"wrote {write_report(out, pages, figures)}")
     console.info(f"wrote {out}")
     return 0
 
