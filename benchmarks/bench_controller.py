@@ -91,6 +91,31 @@ print(json.dumps({"fixed_2": fixed(2, 1_000_000), "fixed_6": fixed(6, 1_000_000)
 '''
 
 
+# Cold compilation in both trees: a fresh process with empty kernel and numba caches. CPU
+# seconds of the process (compilation is single-threaded), so a loaded machine moves it less.
+_COLD_SCRIPT = r'''
+import json, time
+t0 = time.process_time()
+from equivsys.scenarios import load_scenario
+try:
+    from equivsys.scenarios import build_controller
+except ImportError:
+    from equivsys.scenarios.adaptive import controller_from_scenario as build_controller
+try:
+    from equivsys.scenarios.build import build_simulation as _prep
+except ImportError:
+    from equivsys.scenarios.closed_loop import prepare_closed_loop as _prep
+t1 = time.process_time()
+ctl = build_controller(load_scenario("helicopter-failure"))
+ctl.step([0.0], [0.25])
+t2 = time.process_time()
+sim = _prep(load_scenario("helicopter-failure"), 1)
+sim.run(until=400)
+t3 = time.process_time()
+print(json.dumps({"import": t1 - t0, "first_step": t2 - t1, "first_loop": t3 - t2}))
+'''
+
+
 def _worktree(commit: str) -> Path:
     """A checkout of ``commit`` under benchmarks/build/ (made once, reused)."""
     path = HERE / "build" / f"baseline-{commit}"
@@ -101,13 +126,37 @@ def _worktree(commit: str) -> Path:
     return path
 
 
-def _loop_times(src: Path, cache: Path) -> dict:
+def _loop_times(src: Path, cache: Path, script: str = _LOOP_SCRIPT) -> dict:
     env = dict(os.environ, PYTHONPATH=str(src), EQUIVSYS_KERNEL_DIR=str(cache / "kernels"),
-               NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+               NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1")
     with tempfile.TemporaryDirectory() as tmp:  # not the tree's own cwd: imports come from src
-        out = subprocess.run([sys.executable, "-c", _LOOP_SCRIPT], env=env, cwd=tmp,
+        out = subprocess.run([sys.executable, "-c", script], env=env, cwd=tmp,
                              check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def cold_against_baseline() -> tuple[dict, list[str]]:
+    """Cold compilation here and at :data:`BASELINE`: import, the first ``step()`` of the
+    helicopter scenario's controller, and its first compiled loop, each in a fresh process
+    with empty caches (CPU seconds).
+
+    Returns
+    -------
+    dict, list of str
+        CPU seconds per phase for each tree and the printed lines.
+    """
+    trees = {"this": ROOT / "src", "baseline": _worktree(BASELINE) / "src"}
+    res = {}
+    for name, src in trees.items():
+        with tempfile.TemporaryDirectory() as cache:
+            res[name] = _loop_times(src, Path(cache), _COLD_SCRIPT)
+    lines = [f"cold compilation, CPU s in a fresh process with empty caches (baseline {BASELINE})",
+             f"{'phase':26s} {'this':>9} {'baseline':>9} {'ratio':>7}"]
+    for key, label in (("import", "import"), ("first_step", "first step()"),
+                       ("first_loop", "first compiled loop")):
+        a, b = res["this"][key], res["baseline"][key]
+        lines.append(f"{label:26s} {a:9.2f} {b:9.2f} {a / b:7.3f}")
+    return {"baseline_commit": BASELINE, **res}, lines
 
 
 def loop_against_baseline() -> tuple[dict, list[str]]:
@@ -212,8 +261,10 @@ def run() -> str:
     """
     s, lines_s = step_against_update()
     loop, lines_l = loop_against_baseline()
-    _store("controller", {"step": s, "loop": loop, "loadavg": list(os.getloadavg())})
-    return "\n".join(lines_s + lines_l)
+    cold, lines_c = cold_against_baseline()
+    _store("controller", {"step": s, "loop": loop, "cold": cold,
+                          "loadavg": list(os.getloadavg())})
+    return "\n".join(lines_s + lines_l + lines_c)
 
 
 if __name__ == "__main__":
