@@ -107,3 +107,36 @@ def test_every_study_states_its_base_setup():
         for key in ("regressor", "normalization", "mu", "duration_s", "rate_hz", "u_amp"):
             assert key in base, (name, key)
         assert ("alpha0" in base) or ("init_error" in base) or ("prior_scale" in base), name
+
+
+def _rows(curve_pts, variant="out-raw"):
+    return [{"variant": variant, "u_amp": x, "ep": y} for x, y in curve_pts]
+
+
+def test_amplitude_double_minimum_needs_two_visible_wells():
+    """Fig III-6: a "double minimum" is two wells of e_p; ripples of 1e-3 % (invisible on the
+    figure's 0-5 % axis) are not one. The old check counted any two local minima."""
+    from equivsys.studies.builtin import WELL_DEPTH, _check_amp_double
+
+    ripples = _rows([(0.25, 3.0), (0.5, 0.5), (1.0, 0.003), (1.5, 0.01), (2.0, 0.002),
+                     (2.5, 0.03), (3.0, 0.001), (3.5, 0.5), (4.0, 3.0)])
+    assert _check_amp_double(ripples)[1] is False
+    wells = _rows([(0.25, 3.0), (0.5, 0.5), (1.0, 0.2), (1.5, 0.2 + 4 * WELL_DEPTH),
+                   (2.0, 0.1), (2.5, 1.0), (3.0, 3.0)])
+    assert _check_amp_double(wells)[1] is True
+    shallow = _rows([(0.25, 3.0), (1.0, 0.2), (1.5, 0.2 + WELL_DEPTH / 2), (2.0, 0.1),
+                     (3.0, 3.0)])
+    assert _check_amp_double(shallow)[1] is False
+
+
+def test_amplitude_double_minimum_verdict_matches_docs(quick):
+    """docs/studies.md states the fig III-6 double minimum is not reproduced; the study's own
+    computed verdict (printed in summary.txt) must say the same."""
+    res = quick("amplitude")
+    (f,) = [f for f in res.findings if "double minimum" in f["thesis"]]
+    from pathlib import Path
+
+    doc = (Path(__file__).parents[2] / "docs" / "studies.md").read_text()
+    row = next(line for line in doc.splitlines() if line.startswith("| amplitude | double"))
+    assert "not reproduced" in row
+    assert f["holds"] is False

@@ -159,12 +159,45 @@ def _check_amp_small(rows):
     return "; ".join(parts), holds
 
 
+#: Depth a well of e_p must have on both sides to count as one of fig III-6's two minima, in
+#: percentage points: 2 % of the figure's 0-5 % e_p axis (shallower ripples are invisible
+#: on it).
+WELL_DEPTH = 0.1
+
+
+def _wells(pts, depth=WELL_DEPTH):
+    """Local minima of a curve whose highest point on each side, up to the next deeper
+    minimum or the end of the finite points, lies at least ``depth`` above them."""
+    pts = [(x, y) for x, y in pts if math.isfinite(y)]
+    ys = [y for _, y in pts]
+    out = []
+    for i in range(1, len(ys) - 1):
+        if not (ys[i] < ys[i - 1] and ys[i] <= ys[i + 1]):
+            continue
+        left = right = ys[i]
+        for j in range(i - 1, -1, -1):
+            if ys[j] < ys[i]:
+                break
+            left = max(left, ys[j])
+        for j in range(i + 1, len(ys)):
+            if ys[j] < ys[i]:
+                break
+            right = max(right, ys[j])
+        if min(left, right) - ys[i] >= depth:
+            out.append(pts[i][0])
+    return out
+
+
 def _check_amp_double(rows):
+    """Fig III-6's double minimum: two wells of e_p, each at least WELL_DEPTH deep (section
+    III-A-2: "a similar double minimum" to fig III-5's)."""
     parts, found = [], False
     for v in sorted({r["variant"] for r in rows}):
-        mins = _local_minima(_curve(rows, "u_amp", "ep", variant=v))
-        parts.append(f"{v}: local minima at u_amp = {[_fmt(m) for m in mins]}")
-        found = found or len(mins) >= 2
+        pts = _curve(rows, "u_amp", "ep", variant=v)
+        mins, wells = _local_minima(pts), _wells(pts)
+        parts.append(f"{v}: local minima at u_amp = {[_fmt(m) for m in mins]}, of them "
+                     f"{WELL_DEPTH:g} %-deep wells {[_fmt(m) for m in wells]}")
+        found = found or len(wells) >= 2
     return "; ".join(parts), found
 
 
@@ -180,7 +213,8 @@ AMPLITUDE = Study(
                 _check_amp_divergence, "eq-raw (raw data, mu = .005): promoted from reported"),
         Finding("too small an amplitude gives too little information", "asserted",
                 _check_amp_small, "every variant run: e_p at the smallest u_amp > 5x the best"),
-        Finding("a double minimum in u_amp", "reported", _check_amp_double, "every variant run"),
+        Finding("a double minimum in u_amp", "reported", _check_amp_double,
+                "every variant run; a minimum counts when e_p rises >= .1 % on both sides"),
     ),
     plot=PlotSpec(x="u_amp", panels=(("e_p (%)", ("ep",)),), group="variant", logy=True,
                   marks=(("x", 1.5, "nominal u_amp = 1.5"),), xlabel="u_amp (–)"),
