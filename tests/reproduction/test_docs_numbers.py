@@ -65,7 +65,7 @@ def test_errata_and_reproduction_pages_quote_the_cli(fresh):
     assert m is not None
     assert [int(v) for v in m.groups()] == [c for c, _ in fresh["4.1"] + fresh["4.2"]]
     j_lin = fresh["4.1"][3][1]
-    m = re.search(r"J = ([0-9.e-]+)\)", errata)
+    m = re.search(r"J = ([0-9.e-]+)[,)]", errata)
     assert m is not None and _same(m.group(1), j_lin)
     repro = (DOCS / "reproduction.md").read_text()
     m = re.search(r"\| 1 call, ([0-9.e-]+);", repro)
