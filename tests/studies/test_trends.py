@@ -109,7 +109,7 @@ def test_every_study_states_its_base_setup():
         assert ("alpha0" in base) or ("init_error" in base) or ("prior_scale" in base), name
 
 
-def _rows(curve_pts, variant="out-raw"):
+def _rows(curve_pts, variant="eq-raw-zero"):
     return [{"variant": variant, "u_amp": x, "ep": y} for x, y in curve_pts]
 
 
@@ -129,14 +129,26 @@ def test_amplitude_double_minimum_needs_two_visible_wells():
     assert _check_amp_double(shallow)[1] is False
 
 
-def test_amplitude_double_minimum_verdict_matches_docs(quick):
-    """docs/studies.md states the fig III-6 double minimum is not reproduced; the study's own
-    computed verdict (printed in summary.txt) must say the same."""
+def test_amplitude_double_minimum_then_divergence_from_zero_start(quick):
+    """Fig III-6: started from alpha(0) = beta(0) = 0, e_p over u_amp has two wells (each
+    rising >= .1 % on both sides) and then diverges; the study's computed verdict and
+    docs/studies.md say the same. Re-derived from the rows."""
     res = quick("amplitude")
+    e = curve(res, "u_amp", "ep", variant="eq-raw-zero")
+    fin = [(a, v) for a, v in e if math.isfinite(v)]
+    mins = [fin[i] for i in range(1, len(fin) - 1)
+            if fin[i][1] < fin[i - 1][1] and fin[i][1] <= fin[i + 1][1]]
+    assert len(mins) == 2
+    (a1, e1), (a2, e2) = mins
+    between = max(v for a, v in fin if a1 < a < a2)
+    assert between - max(e1, e2) >= 0.1 and fin[0][1] - e1 >= 0.1
+    assert max(v for a, v in fin if a > a2) - e2 >= 0.1
+    d = dict(curve(res, "u_amp", "diverged", variant="eq-raw-zero"))
+    assert d[6.0] == 1 and not any(d[a] for a in d if a <= a2)
     (f,) = [f for f in res.findings if "double minimum" in f["thesis"]]
+    assert f["kind"] == "asserted" and f["holds"] is True
     from pathlib import Path
 
     doc = (Path(__file__).parents[2] / "docs" / "studies.md").read_text()
     row = next(line for line in doc.splitlines() if line.startswith("| amplitude | double"))
-    assert "not reproduced" in row
-    assert f["holds"] is False
+    assert "eq-raw-zero" in row and "not reproduced" not in row

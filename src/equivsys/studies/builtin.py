@@ -27,6 +27,9 @@ EQ_UNIT = {"label": "eq-unit", "regressor": "equation-error", "y_scale": 6.0, "u
 OUT_RAW = {"label": "out-raw", "regressor": "output-error", "y_scale": 1.0, "u_scale": 1.0}
 OUT_UNIT = {"label": "out-unit", "regressor": "output-error", "y_scale": 6.0, "u_scale": 1.5}
 VARIANTS = (EQ_RAW, EQ_UNIT, OUT_RAW, OUT_UNIT)
+#: eq-raw started from no knowledge (alpha(0) = beta(0) = 0) instead of .9 / .4: the initial
+#: guess under which fig III-6's double minimum appears (docs/studies.md, Conventions tried).
+EQ_RAW_ZERO = dict(EQ_RAW, label="eq-raw-zero", alpha0=0.0, beta0=0.0)
 
 #: Table 3.3 nominal first-order setup, 40 s square wave then 10 s of u = 0 (section III-A-2).
 FIRST_ORDER = {"model": "first-order", "a": -0.5, "b": 2.0, "rate_hz": 5.0, "duration_s": 50.0,
@@ -190,31 +193,34 @@ def _wells(pts, depth=WELL_DEPTH):
 
 def _check_amp_double(rows):
     """Fig III-6's double minimum: two wells of e_p, each at least WELL_DEPTH deep (section
-    III-A-2: "a similar double minimum" to fig III-5's)."""
-    parts, found = [], False
+    III-A-2: "a similar double minimum" to fig III-5's), in the eq-raw-zero variant (None
+    when the grid does not run it); every variant's wells are shown."""
+    parts, found = [], None
     for v in sorted({r["variant"] for r in rows}):
         pts = _curve(rows, "u_amp", "ep", variant=v)
         mins, wells = _local_minima(pts), _wells(pts)
         parts.append(f"{v}: local minima at u_amp = {[_fmt(m) for m in mins]}, of them "
                      f"{WELL_DEPTH:g} %-deep wells {[_fmt(m) for m in wells]}")
-        found = found or len(wells) >= 2
+        if v == EQ_RAW_ZERO["label"]:
+            found = len(wells) >= 2
     return "; ".join(parts), found
 
 
 AMPLITUDE = Study(
     name="amplitude", figure="III-6", title="e_p at 50 s vs the square-wave amplitude u_amp",
     section="III-A-2",
-    sweep=Sweep(FIRST_ORDER, {"variant": list(VARIANTS),
+    sweep=Sweep(FIRST_ORDER, {"variant": [*VARIANTS, EQ_RAW_ZERO],
                               "u_amp": [_g(0.25 * k) for k in range(1, 25)]}),
-    quick=Sweep(FIRST_ORDER, {"variant": [EQ_RAW, OUT_RAW],
-                              "u_amp": [0.25, 0.5, 1.5, 3.0, 5.0, 5.5, 6.0]}),
+    quick=Sweep(FIRST_ORDER, {"variant": [EQ_RAW, OUT_RAW, EQ_RAW_ZERO],
+                              "u_amp": [0.25, 0.5, 1.25, 1.5, 3.0, 4.0, 5.0, 5.5, 6.0]}),
     findings=(
         Finding("too large an amplitude diverges (like too large a mu)", "asserted",
                 _check_amp_divergence, "eq-raw (raw data, mu = .005): promoted from reported"),
         Finding("too small an amplitude gives too little information", "asserted",
                 _check_amp_small, "every variant run: e_p at the smallest u_amp > 5x the best"),
-        Finding("a double minimum in u_amp", "reported", _check_amp_double,
-                "every variant run; a minimum counts when e_p rises >= .1 % on both sides"),
+        Finding("a double minimum in u_amp", "asserted", _check_amp_double,
+                "eq-raw-zero (raw data, LMS from alpha(0) = beta(0) = 0): a minimum counts "
+                "when e_p rises >= .1 % on both sides; every variant shown"),
     ),
     plot=PlotSpec(x="u_amp", panels=(("e_p (%)", ("ep",)),), group="variant", logy=True,
                   marks=(("x", 1.5, "nominal u_amp = 1.5"),), xlabel="u_amp (–)"),
