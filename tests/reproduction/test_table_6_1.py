@@ -6,9 +6,9 @@ every exact and IMLMS loop stable, the rigid-only design biased, the IMLMS mode 
 within 5 % of 1.0 and 2.52 with real parts in [-.02, 0] (alpha_2 is frozen at -1, so the
 identified roots lie on the imaginary axis), the ordering of the exact and IMLMS columns
 (exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < exact-1), the 4th-order LMS fit's spurious
-negative-real z root, both plain-LMS loops stable and the 6th-order LMS column visibly worse
-than IMLMS-3. Pinned: the values reached (docs/chapter6.md explains the
-gaps; the LMS settings come from research/calibrate_lms_columns.py).
+negative-real z root, both plain-LMS loops stable and IMLMS-3 < LMS-3 < LMS-2 < exact-1.
+Pinned: the values reached (docs/chapter6.md explains the gaps; the settings come from
+research/recalibrate_table_6_1.py).
 """
 
 import numpy as np
@@ -74,9 +74,31 @@ def test_lms_loops_stable(vals):
         assert vals[k]["max_abs_z"] < 1.0
 
 
-def test_lms_order_6_worse_than_imlms(vals):
-    # Table 6.1: the whole-model 6th-order LMS column is visibly worse than IMLMS-3
-    assert vals["LMS-3"]["sigma_c"] > vals["IMLMS-3"]["sigma_c"] + 0.05
+def test_lms_columns_ordering(vals):
+    # Table 6.1: IMLMS-3 < LMS-3 < LMS-2 < exact-1 (.101 < .157 < .169 < .182). Re-pinned with
+    # the LMS started at the rigid-body model (research/recalibrate_table_6_1.py, stage C2);
+    # from zero the columns were .388 > .246 > .184 (the old "visibly worse" assertion).
+    s = {k: v["sigma_c"] for k, v in vals.items()}
+    assert s["IMLMS-3"] < s["LMS-3"] < s["LMS-2"] < s["exact-1"]
+
+
+def test_lms_from_zero_is_far_from_the_thesis():
+    """Fails without the rigid-body start: the same steps from a zero denominator give an
+    LMS-3 loop far outside .03 of the thesis (or no stable loop at all)."""
+    import copy
+    import warnings
+
+    from equivsys.scenarios import load_scenario, run_scenario
+    from equivsys.scenarios.loader import validate
+
+    data = copy.deepcopy(load_scenario("spacecraft-lms-3").data)
+    assert data["identifier"]["alpha0"][:2] == [2.0, -1.0]  # the rigid body (1 - z^-1)^2
+    data["identifier"].pop("alpha0")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_scenario(validate(data, "lms-3-from-zero"))
+    s = r.metrics["sigma_c_50_100s"]
+    assert not (r.metrics["closed_loop_stable"] and abs(s - THESIS_6_1["LMS-3"]) <= 0.03)
 
 
 def test_pinned_values(vals):
@@ -86,13 +108,15 @@ def test_pinned_values(vals):
     assert s["exact-3"] == pytest.approx(0.147, abs=0.002)  # thesis .083: missed
     assert s["IMLMS-2"] == pytest.approx(0.159, abs=0.002)  # thesis .131: within .03
     assert s["IMLMS-3"] == pytest.approx(0.151, abs=0.002)  # thesis .101: missed
-    assert s["LMS-2"] == pytest.approx(0.246, abs=0.002)  # thesis .169: missed (fragile setting)
-    assert s["LMS-3"] == pytest.approx(0.388, abs=0.002)  # thesis .157: missed
+    # LMS re-pinned (deliberate): started at the rigid-body model, mu_alpha .05, mu_beta .008
+    # (research/recalibrate_table_6_1.py, stage C2); from zero they were .246 / .388
+    assert s["LMS-2"] == pytest.approx(0.175, abs=0.002)  # thesis .169: within .03
+    assert s["LMS-3"] == pytest.approx(0.157, abs=0.002)  # thesis .157: within .03
 
 
-@pytest.mark.xfail(strict=True, reason="blocked (docs/chapter6.md, 'The plain-LMS columns'): a "
-                   "1000-sample LMS at T = .05 cannot converge (regressor eigenvalue spread "
-                   "1e10 / 1e16), so LMS-2 .246 > exact-1 .184 and LMS-3 .388 > LMS-2")
+@pytest.mark.xfail(strict=True, reason="blocked (docs/chapter6.md, 'Joint recalibration'): "
+                   "exact-2 .176 stays above LMS-3 .157; exact-2 falls below .156 only for "
+                   "rho_C >= 450, where every IMLMS-built loop is unstable")
 def test_full_thesis_ordering(vals):
     """Table 6.1: exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < LMS-3 < LMS-2 < exact-1.
     Strict: this test fails as soon as the ordering is reached, so the marker must go then."""
