@@ -154,7 +154,7 @@ def table_6_1(out: Path, values: dict | None = None) -> str:
     """
     vals = values if values is not None else table_6_1_values()
     lines = ["# Table 6.1: normalized command-following error sigma_c", "",
-             "Setting (one for every column, research/calibrate_table_6_1.py): rho_C = 100 "
+             "Setting (one for every column, research/recalibrate_table_6_1.py): rho_C = 100 "
              "on y, rho_K = 1e3, Qu = 1, sigma_c = RMS(y_com - y) / (2 y_amp) over the 50 "
              "units since the last compensator change.", "",
              "| column | thesis | equivsys | difference | verdict | loop stable | "
