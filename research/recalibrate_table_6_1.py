@@ -19,6 +19,7 @@ B. the IMLMS model-building run (IMLMS-2, IMLMS-3) at the best exact settings: a
    within 5 % of 1.0 and 2.52 rad/unit, then the squared deviation.
 B2. along rho_C (100-600), where the IMLMS-built loops stop being stable: the stage-step grid at
    each rho_C, beside the exact columns there (the conflict between exact-2 and IMLMS-3).
+B3. alpha_2 adapted as well (eq 6.25 freezes it) at rho_C 300 / 450 / 600.
 C. the plain-LMS columns at the same settings: scalar step grid x the Appendix II
    normalizations ("consistent", "listing") x YNORM / UNORM, and the initial guesses chapter
    VI implies (from zero; the previous model, i.e. the exact rigid body, as chapter V
@@ -33,6 +34,7 @@ Usage::
     .venv/bin/python research/recalibrate_table_6_1.py [--workers 2] [--quick]
     .venv/bin/python research/recalibrate_table_6_1.py --stage B2        # stage B2 only
     .venv/bin/python research/recalibrate_table_6_1.py --stage C --cand 300,1000,25
+    .venv/bin/python research/recalibrate_table_6_1.py --stage B3       # alpha_2 adapted
     .venv/bin/python research/recalibrate_table_6_1.py --stage C2       # the kept LMS setting
 
 (about 15 minutes with two workers; ``--quick`` uses the coarse grids only). Not run by the
@@ -232,6 +234,33 @@ def lms_stage(pool, cands, quick: bool) -> dict:
     return bestc
 
 
+def alpha2_free(pool):
+    """B3: alpha_2 adapted too (eq 6.25 presets it to -1 with a zero step; the thesis's roots
+    have real parts -.006 / -.013): does identified damping make the IMLMS-built loop stable
+    at the rho_C the exact columns want?"""
+    jobs = [(rc, 1e3, 0.0, "2y_amp", ma1, ma2, m2)
+            for rc in (300.0, 450.0, 600.0) for ma1 in (0.25, 0.5) for ma2 in (1.0, 2.0)
+            for m2 in (1e-3, 1e-2, 0.1, 0.5)]
+    res = pool.map(_alpha2_point, jobs)
+    print("## B3. IMLMS with alpha_2 adapted (step m2 on both stages; mu_beta 1e-3 / 5e-3)\n")
+    table(("rho_C", "mu_alpha_1 (stage 1, 2)", "m2", "stable", "max abs z",
+           "IMLMS-2", "IMLMS-3", "identified roots (s)"),
+          [(f"{a[0]:g}", f"{a[4]:g}, {a[5]:g}", f"{a[6]:g}", str(ok), f"{z:.5f}", f3(s2), f3(s3),
+            ", ".join(f"{x.real:.3f}{x.imag:+.3f}j" for x in roots))
+           for a, ok, z, s2, s3, roots in res])
+
+
+def _alpha2_point(args):
+    rc, rk, off, norm, ma1, ma2, m2 = args
+    over = design(rc, rk)
+    over["identifier"] = {"mu_alpha": [ma1, m2, ma2, m2], "mu_beta": [1e-3, 5e-3]}
+    r = run("spacecraft-model-building", over)
+    adds = [e for e in r.events if e["kind"] == "add-mode"]
+    roots = [complex(np.log(complex(*e["identified_poles"][0])) / DT) for e in adds]
+    return (args, stable(r), float(r.metrics.get("closed_loop_max_abs_z") or np.nan),
+            sigma(r, 50 + off, 100, norm), sigma(r, 100 + off, 150, norm), roots)
+
+
 PLATEAU_MA = (0.01, 0.02, 0.03, 0.05, 0.1)
 PLATEAU_MB = (1e-3, 2e-3, 4e-3, 8e-3)
 
@@ -284,7 +313,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="coarse grids only")
     ap.add_argument("--top", type=int, default=4, help="exact settings carried to stage B")
-    ap.add_argument("--stage", choices=("all", "B2", "C", "C2"), default="all",
+    ap.add_argument("--stage", choices=("all", "B2", "B3", "C", "C2"), default="all",
                     help="all stages, or only B2 / C (at the --cand settings) / C2")
     ap.add_argument("--rho", type=float, nargs="*", help="rho_C values for --stage B2")
     ap.add_argument("--rho-k", type=float, nargs="*", help="rho_K values for --stage B2")
@@ -295,6 +324,9 @@ def main():
     if args.stage == "B2":
         for rk in args.rho_k or [1e3]:
             boundary(pool, args.quick, rk, tuple(args.rho) if args.rho else BOUNDARY_RHO)
+        return
+    if args.stage == "B3":
+        alpha2_free(pool)
         return
     if args.stage == "C2":
         lms_plateau()
@@ -392,6 +424,7 @@ def main():
     boundary(pool, args.quick, 1e3, (160.0, 170.0, 180.0, 190.0))
     for rk in (10.0, 100.0, 1e4):
         boundary(pool, args.quick, rk, (150.0, 200.0, 300.0, 600.0))
+    alpha2_free(pool)
 
     # ---- C. plain-LMS columns -------------------------------------------------------------
     bestc = lms_stage(pool, cands, args.quick)
