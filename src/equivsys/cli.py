@@ -411,6 +411,11 @@ def _cmd_reproduce(args: argparse.Namespace, console: _Console) -> int:
 
         figures = sorted(set(out.rglob("*.png")) - before) or sorted(out.rglob("*.png"))
         console.info(f"wrote {write_report(out, pages, figures)}")
+    if args.target == "all":
+        from equivsys.reproduce.page import write_page
+
+        console.info(f"wrote {write_page(out, pages)} (chapter III rows: the studies' "
+                     "--quick grids)")
     console.info(f"wrote {out}")
     return 0
 

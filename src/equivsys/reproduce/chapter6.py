@@ -1,7 +1,7 @@
 """``equivsys reproduce chapter-6``: every chapter VI result beside the thesis's, with figures.
 
-One table of rows -- quantity, thesis value, equivsys value, difference, verdict -- from section
-VI-A (:mod:`equivsys.reproduce.vi_a`), VI-B (:mod:`equivsys.reproduce.vi_b`, including Table 6.1)
+One table of rows -- quantity, thesis value, equivsys value, difference, tolerance, verdict --
+from section VI-A (:mod:`equivsys.reproduce.vi_a`), VI-B (:mod:`equivsys.reproduce.vi_b`, including Table 6.1)
 and VI-C (:mod:`equivsys.reproduce.vi_c`), written as ``chapter-6.md`` with figures VI-1 to VI-18
 (VI-5 is a schematic of the spacecraft) and ``table-6.1.md``. Every scenario is run once.
 """
@@ -19,7 +19,7 @@ from equivsys.reproduce.vi_c import run_vi_c, vi_c_figures, vi_c_rows
 
 __all__ = ["chapter_6"]
 
-_HEADER = ["quantity", "thesis", "equivsys", "difference", "verdict"]
+_HEADER = ["quantity", "thesis", "equivsys", "difference", "tolerance", "verdict"]
 
 
 def chapter_6(out: Path) -> str:
@@ -56,7 +56,8 @@ def chapter_6(out: Path) -> str:
                 ("VI-C: control with sensor noise", vi_c_rows(runs_c),
                  "docs/chapter6.md#vi-c; in VI-C the thesis column is the acceptance band")]
     text = ["# Chapter VI reproduction", "",
-            "Thesis value, equivsys value, difference and verdict. Commands: "
+            "Thesis value, equivsys value, difference, tolerance and verdict (the table of "
+            "`equivsys.reproduce.verdicts`). Commands: "
             "`equivsys reproduce chapter-6` (this file), `equivsys reproduce table-6.1`.", ""]
     for title, rows, where in sections:
         text += [f"## {title}", "", markdown_table(_HEADER, rows), "", f"Explained in {where}.",

@@ -4,7 +4,7 @@
 truncated models (1, 2, 3 modes), on the IMLMS-built models (2, 3 modes, one run of
 ``spacecraft-model-building``, windows 50-100 and 100-150) and on plain-LMS models (orders 4
 and 6, ``spacecraft-lms-2``/``-3``, window 50-100) -- and writes the side-by-side table
-(thesis value, equivsys value, difference, verdict). :func:`calibrate` reruns the
+(thesis value, equivsys value, difference, tolerance, verdict: :mod:`equivsys.reproduce.verdicts`). :func:`calibrate` reruns the
 documented search over design weights and sigma_c normalization (docs/chapter6.md, Calibration): the
 thesis states neither. The VI-B section of the chapter VI report is :mod:`equivsys.reproduce.vi_b`.
 """
@@ -17,39 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from equivsys.io import atomic_write_text
+from equivsys.reproduce.verdicts import TABLE_6_1, chapter6_row
 
-__all__ = ["table_6_1", "table_6_1_values", "run_table_6_1", "calibrate", "verdict",
-           "THESIS_6_1", "SCENARIOS"]
+__all__ = ["table_6_1", "table_6_1_values", "run_table_6_1", "calibrate", "THESIS_6_1",
+           "SCENARIOS"]
 
-#: Table 6.1's normalized command-following errors, by column.
-THESIS_6_1 = {"exact-1": 0.182, "exact-2": 0.126, "exact-3": 0.083, "IMLMS-2": 0.131,
-              "IMLMS-3": 0.101, "LMS-2": 0.169, "LMS-3": 0.157}
-
-_TOL = 0.03  # acceptance band: each sigma_c within .03 of the thesis
-
-
-def verdict(column: str, sigma_c: float) -> str:
-    """The Table 6.1 verdict of one column: within .03 of the thesis's value, or missed.
-
-    Parameters
-    ----------
-    column : str
-        A key of :data:`THESIS_6_1`.
-    sigma_c : float
-        The value reached.
-
-    Returns
-    -------
-    str
-        ``"within .03"`` or ``"missed (docs/chapter6.md)"``.
-
-    Examples
-    --------
-    >>> verdict("exact-1", 0.184), verdict("LMS-3", 0.388)
-    ('within .03', 'missed (docs/chapter6.md)')
-    """
-    return "within .03" if abs(sigma_c - THESIS_6_1[column]) <= _TOL else \
-        "missed (docs/chapter6.md)"
+#: Table 6.1's normalized command-following errors, by column (the table of tolerances,
+#: :data:`equivsys.reproduce.verdicts.TABLE_6_1`).
+THESIS_6_1 = dict(TABLE_6_1)
 
 
 def _s_roots(poles, dt: float) -> list[complex]:
@@ -157,15 +132,13 @@ def table_6_1(out: Path, values: dict | None = None) -> str:
              "Setting (one for every column, research/recalibrate_table_6_1.py): rho_C = 100 "
              "on y, rho_K = 1e3, Qu = 1, sigma_c = RMS(y_com - y) / (2 y_amp) over the 50 "
              "units since the last compensator change.", "",
-             "| column | thesis | equivsys | difference | verdict | loop stable | "
-             "identified roots (s) |", "|---|---|---|---|---|---|---|"]
-    for col, th in THESIS_6_1.items():
+             "| column | thesis | equivsys | difference | tolerance | verdict | loop stable | "
+             "identified roots (s) |", "|---|---|---|---|---|---|---|---|"]
+    for col in THESIS_6_1:
         v = vals[col]
-        s = v["sigma_c"]
-        diff = s - th
         st = "-" if v["stable"] is None else ("yes" if v["stable"] else "NO")
-        lines.append(f"| {col} | {th:.3f} | {s:.3f} | {diff:+.3f} | {verdict(col, s)} | {st} | "
-                     f"{_fmt_roots(v['roots'])} |")
+        cells = chapter6_row(col, v["sigma_c"], target="table-6.1")
+        lines.append("| " + " | ".join([*cells, st, _fmt_roots(v["roots"])]) + " |")
     md = "\n".join(lines) + "\n"
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,7 @@ import numpy as np
 
 from equivsys.identify import estimate_numerator
 from equivsys.models import StateSpace, discretize
+from equivsys.reproduce.verdicts import chapter6_row
 from equivsys.scenarios import load_scenario
 from equivsys.scenarios.build import (
     build_command,
@@ -109,7 +110,8 @@ def run_vi_a(name: str) -> dict:
 
 
 def vi_a_rows(runs: dict | None = None) -> list[list]:
-    """Rows ``[quantity, thesis, equivsys, difference, verdict]`` for the chapter-6 table.
+    """Rows ``[quantity, thesis, equivsys, difference, tolerance, verdict]`` of section VI-A,
+    judged by :func:`~equivsys.reproduce.verdicts.chapter6_row`.
 
     Parameters
     ----------
@@ -124,23 +126,15 @@ def vi_a_rows(runs: dict | None = None) -> list[list]:
     runs = runs or {n: run_vi_a(n) for n in VARIANTS}
     lms, bls = runs["helicopter-failure"], runs["helicopter-failure-batch-ls"]
 
-    def row(q, thesis, ours, ok):
-        diff = "" if thesis is None or ours is None else f"{ours - thesis:+.3f}"
-        return [q, "" if thesis is None else thesis, "n/a" if ours is None else round(ours, 3),
-                diff, "reproduced" if ok else "differs (docs/errata.md)"]
-
     e_l, e_b = abs(lms["b11_75"] - 1.0), abs(bls["b11_75"] - 1.0)
+    bias = None if "ratio_75" not in lms else abs(lms["ratio_75"] - 1.0)
     return [
-        row("VI-A b11 error at 75 s, LMS only", 0.25, e_l, 0.15 <= e_l <= 0.35),
-        row("VI-A b11 error at 75 s, batch LS", 0.05, e_b, 0.02 <= e_b <= 0.10),
-        row("VI-A damping after LMS-only redesign", 0.45, lms.get("zeta_75"),
-            0.35 <= lms.get("zeta_75", 0) <= 0.60),
-        row("VI-A set-point bias after LMS-only redesign", None,
-            abs(lms.get("ratio_75", 1.0) - 1.0), abs(lms.get("ratio_75", 1.0) - 1.0) > 0.05),
-        row("VI-A damping after batch-LS redesign", 0.78, bls.get("zeta_75"),
-            bls.get("zeta_75", 0) > 0.60),
-        row("VI-A sigma_c goal reached, LMS only (s)", 120.0, lms["goal_s"],
-            lms["goal_s"] is not None and 100.0 <= lms["goal_s"] <= 150.0),
+        chapter6_row("VI-A b11 error at 75 s, LMS only", e_l),
+        chapter6_row("VI-A b11 error at 75 s, batch LS", e_b),
+        chapter6_row("VI-A damping after LMS-only redesign", lms.get("zeta_75")),
+        chapter6_row("VI-A set-point bias after LMS-only redesign", bias),
+        chapter6_row("VI-A damping after batch-LS redesign", bls.get("zeta_75")),
+        chapter6_row("VI-A sigma_c goal reached, LMS only (s)", lms["goal_s"]),
     ]
 
 

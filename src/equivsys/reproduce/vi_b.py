@@ -2,10 +2,10 @@
 ``equivsys reproduce chapter-6`` (Table 6.1 and the MIMO variant).
 
 Rows: the seven columns of Table 6.1 (:mod:`equivsys.reproduce.table_6_1`), the IMLMS mode
-frequencies, and the MIMO variant (``spacecraft-mimo-exact``, ``spacecraft-mimo``). Verdicts
-are acceptance bands: sigma_c within .03 of the thesis, IMLMS frequencies
-within 5 % of the exact ones, the MIMO values below the SISO ones (the thesis's MIMO numbers
-.038 / .051 use a normalization it does not state, so they are shown but not compared).
+frequencies, and the MIMO variant (``spacecraft-mimo-exact``, ``spacecraft-mimo``). The
+tolerances are those of :mod:`equivsys.reproduce.verdicts`: sigma_c within .03 of the
+thesis, IMLMS frequencies within 5 % of the exact ones, the MIMO values within .02 of the
+thesis's .038 / .051, or (explained) below the like-with-like SISO column.
 """
 
 from __future__ import annotations
@@ -15,16 +15,16 @@ from pathlib import Path
 import numpy as np
 
 from equivsys.report.figures import chain_schematic, save_figure, window_figure
-from equivsys.reproduce.table_6_1 import THESIS_6_1, run_table_6_1, table_6_1_values, verdict
+from equivsys.reproduce.table_6_1 import THESIS_6_1, run_table_6_1, table_6_1_values
+from equivsys.reproduce.verdicts import chapter6_row
 
 __all__ = ["run_vi_b", "vi_b_rows", "vi_b_figures", "MIMO_SCENARIOS", "THESIS_MODES"]
 
 #: MIMO run -> scenario (the MIMO variant of section VI-B).
 MIMO_SCENARIOS = {"mimo-exact": "spacecraft-mimo-exact", "mimo": "spacecraft-mimo"}
-#: Table 6.1's IMLMS mode frequencies (rad per time unit) and the exact ones.
-THESIS_MODES = {"IMLMS-2": (1.04, 1.0), "IMLMS-3": (2.52, 2.52)}
-#: The thesis's MIMO sigma_c (section VI-B): exact model, IMLMS-built model.
-THESIS_MIMO = {"mimo-exact": 0.038, "mimo": 0.051}
+#: The Table 6.1 columns whose IMLMS mode frequencies are compared (thesis values and the
+#: exact ones in :data:`equivsys.reproduce.verdicts.TOLERANCES`).
+THESIS_MODES = ("IMLMS-2", "IMLMS-3")
 
 
 def run_vi_b() -> dict:
@@ -75,7 +75,7 @@ def mimo_sigma(result, window: str | None = None) -> float:
 
 
 def vi_b_rows(runs: dict | None = None, values: dict | None = None) -> list[list]:
-    """Rows ``[quantity, thesis, equivsys, difference, verdict]`` of section VI-B.
+    """Rows ``[quantity, thesis, equivsys, difference, tolerance, verdict]`` of section VI-B.
 
     Parameters
     ----------
@@ -93,34 +93,23 @@ def vi_b_rows(runs: dict | None = None, values: dict | None = None) -> list[list
     --------
     >>> rows = vi_b_rows()  # doctest: +SKIP
     >>> rows[0][:2]  # doctest: +SKIP
-    ['VI-B Table 6.1 sigma_c, exact-1', 0.182]
+    ['VI-B Table 6.1 sigma_c, exact-1', '0.182']
     """
     runs = runs if runs is not None else run_vi_b()
     vals = values if values is not None else table_6_1_values(runs)
-    rows = []
-    for col, th in THESIS_6_1.items():
-        s = vals[col]["sigma_c"]
-        rows.append([f"VI-B Table 6.1 sigma_c, {col}", th, round(s, 3), f"{s - th:+.3f}",
-                     verdict(col, s)])
-    for col, (th, exact) in THESIS_MODES.items():
+    rows = [chapter6_row(f"VI-B Table 6.1 sigma_c, {col}", vals[col]["sigma_c"])
+            for col in THESIS_6_1]
+    for col in THESIS_MODES:
         roots = [r for r in vals[col]["roots"] if r.imag > 0]
-        w = float(max(r.imag for r in roots)) if roots else float("nan")
-        ok = abs(w - exact) <= 0.05 * exact
-        rows.append([f"VI-B {col} identified mode frequency (rad/unit)", th, round(w, 3),
-                     f"{w - th:+.3f}", "within 5 % of exact" if ok else "missed"])
+        w = float(max(r.imag for r in roots)) if roots else None
+        rows.append(chapter6_row(f"VI-B {col} identified mode frequency (rad/unit)", w))
     # like with like: the exact MIMO loop against SISO exact-3, the IMLMS-built one against
     # SISO IMLMS-3 (both over the window after the last change)
-    ex = mimo_sigma(runs["mimo-exact"])
-    im = mimo_sigma(runs["mimo"], "100_150s")
     s_ex, s_im = vals["exact-3"]["sigma_c"], vals["IMLMS-3"]["sigma_c"]
-    rows.append(["VI-B MIMO sigma_c per output, exact model (SISO exact-3 "
-                 f"{s_ex:.3f})", THESIS_MIMO["mimo-exact"], round(ex, 3), "",
-                 "below SISO" if ex < s_ex else "not below SISO"])
-    rows.append(["VI-B MIMO sigma_c per output, IMLMS-built, 100-150 (SISO IMLMS-3 "
-                 f"{s_im:.3f})", THESIS_MIMO["mimo"], round(im, 3), "",
-                 ("exact < IMLMS, below SISO" if ex < im < s_im else
-                  "above SISO: not reproduced (docs/chapter6.md)" if im >= s_im else
-                  "IMLMS not above exact")])
+    rows.append(chapter6_row("VI-B MIMO sigma_c per output, exact model",
+                             mimo_sigma(runs["mimo-exact"]), s_ex))
+    rows.append(chapter6_row("VI-B MIMO sigma_c per output, IMLMS-built, 100-150",
+                             mimo_sigma(runs["mimo"], "100_150s"), s_im))
     return rows
 
 

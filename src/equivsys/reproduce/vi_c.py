@@ -4,8 +4,8 @@
 Cases: (a) nominal compensator, sensor oscillation s_a = .05 at 3 rad/s; (b) the oscillation
 identified by IMLMS at 100 s and kept as a plant mode; (c) the same, classified as sensor
 noise; (d) nominal compensator, constant sensor bias s_b = .05. The thesis's results here are
-qualitative, so the thesis column holds an acceptance band and the verdict says
-whether the computed value is inside it. Windows: 105-150 s for a-c (after the change), 5-50
+qualitative, so the thesis column holds an acceptance band (the table of
+:mod:`equivsys.reproduce.verdicts`) and the verdict says whether the computed value is inside it. Windows: 105-150 s for a-c (after the change), 5-50
 s for d (the first 5 s excluded).
 """
 
@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from equivsys.report.figures import save_figure, window_figure
+from equivsys.reproduce.verdicts import chapter6_row
 
 __all__ = ["run_vi_c", "vi_c_rows", "vi_c_figures", "CASES"]
 
@@ -43,7 +44,8 @@ def run_vi_c() -> dict:
 
 
 def vi_c_rows(runs: dict | None = None) -> list[list]:
-    """Rows ``[quantity, thesis (band), equivsys, difference, verdict]`` of section VI-C.
+    """Rows ``[quantity, thesis (band), equivsys, difference, tolerance, verdict]`` of section
+    VI-C (bands of :mod:`equivsys.reproduce.verdicts`).
 
     Parameters
     ----------
@@ -72,28 +74,18 @@ def vi_c_rows(runs: dict | None = None) -> list[list]:
     def rms(case, which, win="105_150s"):
         return m[case][f"rms_{which}_error_{win}"]
 
-    def row(q, band, v, ok, diff=""):
-        v = float(v)
-        val = f"{v:.2g}" if v != 0.0 and abs(v) < 1e-3 else round(v, 4)
-        return [q, band, val, diff, "within band" if ok else "outside band"]
-
     pb = rms("b", "plant") / rms("a", "plant") - 1.0
     pc = rms("c", "plant") / rms("a", "plant") - 1.0
     off_p, off_s = m["d"]["offset_plant_5_50s"], m["d"]["offset_sensor_5_50s"]
     return [
-        row("VI-C identified oscillation frequency (rad/s)", "3 within 2 %", w,
-            abs(w - 3.0) <= 0.06, f"{w - 3.0:+.3f}"),
-        row("VI-C control influence of the identified mode", "< 1e-4", infl, infl < 1e-4),
-        row("VI-C case b sensor RMS / case a", "< 1 (better)",
-            rms("b", "sensor") / rms("a", "sensor"), rms("b", "sensor") < rms("a", "sensor")),
-        row("VI-C case b plant RMS change vs a", "no better than about -10 %", pb, pb >= -0.10),
-        row("VI-C case c plant RMS change vs a", "at least 30 % better", pc, pc <= -0.30),
-        row("VI-C case c sensor RMS / case a", "> 1 (worse)",
-            rms("c", "sensor") / rms("a", "sensor"), rms("c", "sensor") > rms("a", "sensor")),
-        row("VI-C case d plant offset / s_b", "-1.0 to -0.5", off_p / s_b,
-            -1.0 <= off_p / s_b <= -0.5),
-        row("VI-C case d sensor offset / s_b", "smaller in magnitude than the plant's",
-            off_s / s_b, abs(off_s) < abs(off_p)),
+        chapter6_row("VI-C identified oscillation frequency (rad/s)", w),
+        chapter6_row("VI-C control influence of the identified mode", infl),
+        chapter6_row("VI-C case b sensor RMS / case a", rms("b", "sensor") / rms("a", "sensor")),
+        chapter6_row("VI-C case b plant RMS change vs a", pb),
+        chapter6_row("VI-C case c plant RMS change vs a", pc),
+        chapter6_row("VI-C case c sensor RMS / case a", rms("c", "sensor") / rms("a", "sensor")),
+        chapter6_row("VI-C case d plant offset / s_b", off_p / s_b),
+        chapter6_row("VI-C case d sensor offset / s_b", off_s / s_b, off_p / s_b),
     ]
 
 

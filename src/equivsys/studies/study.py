@@ -23,12 +23,14 @@ from pathlib import Path
 from typing import Any
 
 from equivsys.io import atomic_write_json, atomic_write_text
+from equivsys.reproduce.verdicts import finding_verdict
 from equivsys.studies.backends import default_workers, make_batches, run_batches
 from equivsys.studies.sweep import Sweep
 
 __all__ = ["Study", "Finding", "PlotSpec", "StudyResult", "execute", "format_value"]
 
 KINDS = ("asserted", "reported")
+_HOLDS = {True: "holds", False: "does not hold", None: "the grid cannot tell"}
 
 
 @dataclass(frozen=True)
@@ -405,11 +407,11 @@ def table_text(res: StudyResult) -> str:
         lines.append("  " + "  ".join(cells))
     lines.append("findings (ours beside the thesis's):")
     for f in res.findings:
-        verdict = {True: "holds", False: "does not hold", None: "undecided"}[f["holds"]]
+        verdict = finding_verdict(f["holds"])
         lines.append(f"  [{f['kind']}] thesis: {f['thesis']}")
         if f["setting"]:
             lines.append(f"      setting: {f['setting']}")
-        lines.append(f"      ours: {f['ours']} -> {verdict}")
+        lines.append(f"      ours: {f['ours']} -> {verdict} ({_HOLDS[f['holds']]})")
     return "\n".join(lines)
 
 
