@@ -1,10 +1,11 @@
 """The Table 4.1/4.2 numbers quoted in the docs are the ones the CLI computes now (section IV-F).
 
 ``equivsys reproduce table-4.1`` / ``table-4.2`` (i.e. :mod:`equivsys.reproduce.tables_4`) write
-the function calls and residuals of every method; docs/realization.md, docs/errata.md and
-docs/reproduction.md quote them. Each quoted number is re-read here from a fresh run: call counts
-must be equal, residuals equal to the quoted digits (values at the rounding floor, below 1e-20,
-only need to stay below 1e-20 and within a decade of the quote).
+the function calls and residuals of every method; docs/realization.md and docs/errata.md quote
+them (docs/reproduction.md is generated: tests/reproduction/test_reproduction_page.py). Each
+quoted number is re-read here from a fresh run: call counts must be equal, residuals equal to
+the quoted digits (values at the rounding floor, below 1e-20, only need to stay below 1e-20 and
+within a decade of the quote).
 """
 
 import math
@@ -59,7 +60,7 @@ def test_realization_page_quotes_the_cli(fresh, table, heading):
         assert _same(qj, j), (qj, j)
 
 
-def test_errata_and_reproduction_pages_quote_the_cli(fresh):
+def test_errata_page_quotes_the_cli(fresh):
     errata = (DOCS / "errata.md").read_text()
     m = re.search(r"count (\d+)/(\d+)/(\d+)/(\d+) and (\d+)/(\d+)/(\d+)/(\d+)", errata)
     assert m is not None
@@ -67,9 +68,3 @@ def test_errata_and_reproduction_pages_quote_the_cli(fresh):
     j_lin = fresh["4.1"][3][1]
     m = re.search(r"J = ([0-9.e-]+)[,)]", errata)
     assert m is not None and _same(m.group(1), j_lin)
-    repro = (DOCS / "reproduction.md").read_text()
-    m = re.search(r"\| 1 call, ([0-9.e-]+);", repro)
-    assert m is not None and _same(m.group(1), j_lin)
-    m = re.search(r"\| \d+ > \d+ > \d+ \| (\d+) > (\d+) > (\d+) \|", repro)
-    assert m is not None
-    assert [int(v) for v in m.groups()] == [c for c, _ in fresh["4.2"][:3]]

@@ -9,17 +9,18 @@ from equivsys.cli import main
 def test_chapter_6_report(tmp_path, capsys):
     assert main(["reproduce", "chapter-6", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "chapter-6.md").read_text()
-    assert "VI-A b11 error at 75 s, LMS only | 0.2500 | 0.2470" in text
+    assert "VI-A b11 error at 75 s, LMS only | 0.25 | 0.25 | +0.00 | 0.15 to 0.35 |" in text
     for head in ("## VI-A", "## VI-B", "## VI-C", "## Table 6.1 in full", "## Figures"):
         assert head in text
-    # every row: quantity, thesis, equivsys, difference, verdict
+    # every row: quantity, thesis, equivsys, difference, tolerance, verdict
     rows = [ln for ln in text.splitlines() if re.match(r"\| VI-[ABC] ", ln)]
     assert len(rows) == 6 + 11 + 8
-    assert all(ln.count("|") == 6 for ln in rows)
-    assert "| VI-B Table 6.1 sigma_c, exact-1 | 0.1820 | 0.1840 | +0.002 | within .03 |" in text
+    assert all(ln.count("|") == 7 for ln in rows)
+    assert ("| VI-B Table 6.1 sigma_c, exact-1 | 0.182 | 0.184 | +0.002 | ±0.03 | reproduced |"
+            in text)
     assert "| VI-C case c plant RMS change vs a | at least 30 % better | -0.377" in text
-    assert re.search(r"control influence of the identified mode \| < 1e-4 \| \d(\.\d)?e-\d\d ",
-                     text)
+    # 3e-16 printed on the band's grid (a tenth of 1e-4): no float-noise digits
+    assert "control influence of the identified mode | < 1e-4 | 0.000000 |" in text
     for k in range(1, 19):
         assert (tmp_path / f"fig-VI-{k}.png").is_file(), k
         assert f"(fig-VI-{k}.png)" in text

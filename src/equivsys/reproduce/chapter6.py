@@ -1,9 +1,10 @@
 """``equivsys reproduce chapter-6``: every chapter VI result beside the thesis's, with figures.
 
 One table of rows -- quantity, thesis value, equivsys value, difference, tolerance, verdict --
-from section VI-A (:mod:`equivsys.reproduce.vi_a`), VI-B (:mod:`equivsys.reproduce.vi_b`, including Table 6.1)
-and VI-C (:mod:`equivsys.reproduce.vi_c`), written as ``chapter-6.md`` with figures VI-1 to VI-18
-(VI-5 is a schematic of the spacecraft) and ``table-6.1.md``. Every scenario is run once.
+from section VI-A (:mod:`equivsys.reproduce.vi_a`), VI-B (:mod:`equivsys.reproduce.vi_b`,
+including Table 6.1) and VI-C (:mod:`equivsys.reproduce.vi_c`), written as ``chapter-6.md`` with
+figures VI-1 to VI-18 (VI-5 is a schematic of the spacecraft) and ``table-6.1.md``. Every
+scenario is run once.
 """
 
 from __future__ import annotations

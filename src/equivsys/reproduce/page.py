@@ -137,6 +137,8 @@ def page_rows(pages: Mapping[str, str], studies: Sequence[Any]) -> list[PageRow]
                     how = tolerance_text(tol)
                     if tol.erratum:
                         how += f" (erratum: {tol.erratum})"
+                    elif tol.where and verdict != "reproduced":
+                        how += f" ({tol.where})"
                     rows.append(PageRow(chapter, name, thesis, format_ours(tol, ours, thesis),
                                         how, verdict, f"`equivsys reproduce {target}`"))
     for res in studies:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from equivsys.io import atomic_write_text
 from equivsys.report.tables import markdown_table
+from equivsys.reproduce.verdicts import TOLERANCES, tolerance_text
 
 __all__ = ["table_3_2"]
 
@@ -52,8 +53,9 @@ def table_3_2(out: Path) -> str:
         + markdown_table(
             ["parameter", "theory (ZOH)", "thesis", "equivsys", "thesis error %",
              "equivsys error %", "equivsys - thesis"], rows)
-        + "\n\nAcceptance: |alpha - .9040| <= .002 and |beta - .3857| <= .003 "
-        "(tests/reproduction/test_table_3_2.py).\n"
+        + "\n\nAcceptance (equivsys.reproduce.verdicts): "
+        + "; ".join(f"{t.row} {tolerance_text(t)}" for t in TOLERANCES
+                    if t.target == "table-3.2") + ".\n"
     )
     atomic_write_text(Path(out) / "table-3.2.md", text)
     return text

@@ -2,11 +2,12 @@
 
 :func:`table_6_1` runs the seven columns of Table 6.1 -- compensators designed on the exact
 truncated models (1, 2, 3 modes), on the IMLMS-built models (2, 3 modes, one run of
-``spacecraft-model-building``, windows 50-100 and 100-150) and on plain-LMS models (orders 4
-and 6, ``spacecraft-lms-2``/``-3``, window 50-100) -- and writes the side-by-side table
-(thesis value, equivsys value, difference, tolerance, verdict: :mod:`equivsys.reproduce.verdicts`). :func:`calibrate` reruns the
-documented search over design weights and sigma_c normalization (docs/chapter6.md, Calibration): the
-thesis states neither. The VI-B section of the chapter VI report is :mod:`equivsys.reproduce.vi_b`.
+``spacecraft-model-building``, windows 50-100 and 100-150) and on plain-LMS models (orders 4 and
+6, ``spacecraft-lms-2``/``-3``, window 50-100) -- and writes the side-by-side table (thesis
+value, equivsys value, difference, tolerance, verdict: :mod:`equivsys.reproduce.verdicts`).
+:func:`calibrate` reruns the documented search over design weights and sigma_c normalization
+(docs/chapter6.md, Calibration): the thesis states neither. The VI-B section of the chapter VI
+report is :mod:`equivsys.reproduce.vi_b`.
 """
 
 from __future__ import annotations

@@ -112,7 +112,7 @@ _NEWTON = ("Table 4.2: the partitioned Newton residual 7.36e-7 lies below the pa
            "cost's minimum")
 _REFIT = ("Eqs 4.64-4.66: the printed partitioned-linear refit comes from data without the "
           "0.1 s term")
-_NOISE_FREE = "VI-A: the batch least squares b11 is exact without measurement noise"
+_NOISE_FREE = "b11 error at 75 s: LMS 25 % reproduced, batch least squares 5 % is 0 here"
 
 #: Table 6.1's normalized command-following errors, by column; each within :data:`_T61_TOL`.
 TABLE_6_1 = {"exact-1": 0.182, "exact-2": 0.126, "exact-3": 0.083, "IMLMS-2": 0.131,
@@ -299,8 +299,9 @@ def format_ours(tol: Tolerance, cell: str, thesis: str = "") -> str:
         th = (_numbers(thesis) or [math.inf])[0]
         return ", ".join(f"{x:.2e}" if x >= th / 1000 else f"< {th / 1000:.0e}" for x in nums)
     if tol.rule == "explained":
-        digits = 1 if "calls" in tol.ours else 3
-        return ", ".join(f"{float(f'{x:.{digits}g}'):g}" for x in nums)
+        if "calls" in tol.ours:  # a count that is not compared: its order of magnitude
+            return ", ".join(f"~{float(f'{x:.1g}'):g}" for x in nums)
+        return ", ".join(f"{float(f'{x:.3g}'):g}" for x in nums)
     s = step(tol)
     if len(nums) == 1:
         return _on_grid(round(nums[0] / s) * s, s)

@@ -2,11 +2,11 @@
 ``equivsys reproduce chapter-6`` (cases a-d of section VI-C).
 
 Cases: (a) nominal compensator, sensor oscillation s_a = .05 at 3 rad/s; (b) the oscillation
-identified by IMLMS at 100 s and kept as a plant mode; (c) the same, classified as sensor
-noise; (d) nominal compensator, constant sensor bias s_b = .05. The thesis's results here are
+identified by IMLMS at 100 s and kept as a plant mode; (c) the same, classified as sensor noise;
+(d) nominal compensator, constant sensor bias s_b = .05. The thesis's results here are
 qualitative, so the thesis column holds an acceptance band (the table of
-:mod:`equivsys.reproduce.verdicts`) and the verdict says whether the computed value is inside it. Windows: 105-150 s for a-c (after the change), 5-50
-s for d (the first 5 s excluded).
+:mod:`equivsys.reproduce.verdicts`) and the verdict says whether the computed value is inside
+it. Windows: 105-150 s for a-c (after the change), 5-50 s for d (the first 5 s excluded).
 """
 
 from __future__ import annotations
