@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 __all__ = ["Tolerance", "Verdict", "TOLERANCES", "VERDICTS", "TABLE_6_1", "verdicts",
            "parse_tables", "rule_for", "step", "format_ours", "tolerance_text", "judge",
-           "chapter6_row", "finding_verdict"]
+           "chapter6_row", "finding_verdict", "STUDY_TOLERANCES", "study_tolerance"]
 
 #: The verdicts, best first: reproduced, explained by an erratum, outside its tolerance, or
 #: shown for information (no tolerance).
@@ -191,6 +191,60 @@ TOLERANCES: tuple[Tolerance, ...] = (
     _c6("VI-C case d sensor offset / s_b", "below-ref",
         shown="smaller in magnitude than the plant's", ref="VI-C case d plant offset / s_b"),
 )
+
+#: The criteria of the chapter III findings (docs/studies.md; the checks of
+#: :mod:`equivsys.studies.builtin` compare with these numbers, and :func:`finding_verdict`
+#: turns a check into a verdict). Keys: (study, quantity); e_p in %.
+STUDY_TOLERANCES: dict[tuple[str, str], float | tuple[float, float]] = {
+    ("step-size", "first divergent mu, band"): (0.5, 1.2),  # fig III-5: "above mu ~ .8"
+    ("step-size", "rise that counts, % points"): 0.01,
+    ("step-size", "e_p drop below half the divergence mu, % points"): 1.0,
+    ("amplitude", "converges up to u_amp"): 1.5,  # fig III-6: the nominal amplitude
+    ("amplitude", "first divergent u_amp at most"): 6.0,
+    ("amplitude", "smallest u_amp e_p over the best, factor"): 5.0,
+    ("amplitude", "well depth, % points"): 0.1,  # 2 % of fig III-6's 0-5 % e_p axis
+    ("frequency", "optimum omega, band (rad/s)"): (0.35, 0.7),  # fig III-7: .5 rad/s
+    ("frequency", "e_p at omega 1 and .1 over the optimum, factor"): 5.0,
+    ("sample-rate", "irregular band (Hz)"): (5.0, 30.0),  # fig III-8
+    ("sample-rate", "fast from (Hz)"): 20.0,
+    ("plant-a", "e_p(-2) over e_p(-1), factor"): 2.0,  # fig III-9
+    ("plant-a", "e_p(-2) at least"): 5.0,
+    ("plant-b", "output-error e_p for b in [1, 4] at most"): 2.5,  # fig III-10's axis
+    ("damping", "denominator minimum within of zeta .5"): 0.15,  # fig III-11
+    ("damping", "numerator below the denominator from zeta above"): 1.0,
+    ("phase-gain", "phase limit (deg)"): 15.0,  # figs III-12/III-13
+    ("phase-gain", "phase limit holds up to (rad/s)"): 20.0,
+    ("phase-gain", "gain flat within (dB)"): 1.0,
+    ("phase-margin", "frequency ratio, band"): (0.1, 0.25),  # fig III-14: 1/10 to 1/4
+    ("unmodelled-mode", "denominator e_p for omega_2 > 2 at most"): 4.0,  # fig III-16 axis
+}
+
+
+def study_tolerance(study: str, quantity: str):
+    """One criterion of :data:`STUDY_TOLERANCES`.
+
+    Parameters
+    ----------
+    study : str
+        Study name (``equivsys study NAME``).
+    quantity : str
+        The criterion's name.
+
+    Returns
+    -------
+    float or (float, float)
+        The number (or band) the study's check compares with.
+
+    Examples
+    --------
+    >>> study_tolerance("phase-margin", "frequency ratio, band")
+    (0.1, 0.25)
+    """
+    try:
+        return STUDY_TOLERANCES[(study, quantity)]
+    except KeyError:
+        raise ValueError(f"quantity: no criterion {quantity!r} for study {study!r}") from None
+
 
 #: Targets whose pages embed another target's table (chapter-6 embeds Table 6.1).
 _EMBEDS = {"chapter-6": ("chapter-6", "table-6.1")}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from equivsys.reproduce.verdicts import study_tolerance as _tol
 from equivsys.studies.cases import N_PARAMETER_PLANTS
 from equivsys.studies.study import Finding, PlotSpec, Study
 from equivsys.studies.sweep import Sweep
@@ -68,6 +69,10 @@ def _fmt(v) -> str:
     return "inf" if isinstance(v, float) and math.isinf(v) else f"{v:.3g}"
 
 
+def _in(x, band) -> bool:
+    return band[0] <= x <= band[1]
+
+
 def _local_minima(pts):
     ys = [y for _, y in pts]
     return [pts[i][0] for i in range(1, len(ys) - 1)
@@ -88,18 +93,20 @@ def _check_mu_divergence(rows):
         return f"no divergence up to mu = {pts[-1][0]}", False
     consistent = all(d for mu, d in pts if mu >= first)
     return (f"diverges from mu = {_fmt(first)} (last convergent {_fmt(last_ok)})",
-            bool(consistent and 0.5 <= first <= 1.2))
+            bool(consistent and _in(first, _tol("step-size", "first divergent mu, band"))))
 
 
 def _check_mu_falling(rows):
     first, _, _ = _mu_threshold(rows, "eq-unit")
     limit = first / 2 if first else math.inf
     pts = [(mu, ep) for mu, ep in _curve(rows, "mu", "ep", variant="eq-unit") if mu < limit]
-    rises = [(a, b) for (a, ea), (b, eb) in zip(pts, pts[1:], strict=False) if eb > ea + 0.01]
+    rise = _tol("step-size", "rise that counts, % points")
+    rises = [(a, b) for (a, ea), (b, eb) in zip(pts, pts[1:], strict=False) if eb > ea + rise]
     drop = pts[0][1] - pts[-1][1] if len(pts) > 1 else 0.0
     ours = (f"e_p {_fmt(pts[0][1])} % at mu = {_fmt(pts[0][0])} -> {_fmt(pts[-1][1])} % at "
             f"mu = {_fmt(pts[-1][0])}; rises > .01 point: {len(rises)}")
-    return ours, bool(len(pts) >= 3 and not rises and drop > 1.0)
+    return ours, bool(len(pts) >= 3 and not rises and
+                      drop > _tol("step-size", "e_p drop below half the divergence mu, % points"))
 
 
 def _check_mu_two_minima(rows):
@@ -143,11 +150,12 @@ STEP_SIZE = Study(
 def _check_amp_divergence(rows):
     pts = sorted((r["u_amp"], r["diverged"]) for r in rows if r["variant"] == "eq-raw")
     div = [a for a, d in pts if d]
-    nominal_ok = all(not d for a, d in pts if a <= 1.5)
+    nominal_ok = all(not d for a, d in pts if a <= _tol("amplitude", "converges up to u_amp"))
     if not div:
         return "no divergence on the grid", False
     return (f"eq-raw diverges from u_amp = {_fmt(min(div))} (converges at u_amp <= 1.5)",
-            bool(nominal_ok and all(d for a, d in pts if a >= min(div)) and min(div) <= 6.0))
+            bool(nominal_ok and all(d for a, d in pts if a >= min(div))
+                 and min(div) <= _tol("amplitude", "first divergent u_amp at most")))
 
 
 def _check_amp_small(rows):
@@ -158,14 +166,15 @@ def _check_amp_small(rows):
         best = min(finite, key=lambda p: p[1])
         parts.append(f"{v}: {_fmt(pts[0][1])} % at u_amp = {_fmt(pts[0][0])}, best "
                      f"{_fmt(best[1])} % at {_fmt(best[0])}")
-        holds = holds and pts[0][1] > 5 * best[1]
+        k = _tol("amplitude", "smallest u_amp e_p over the best, factor")
+        holds = holds and pts[0][1] > k * best[1]
     return "; ".join(parts), holds
 
 
 #: Depth a well of e_p must have on both sides to count as one of fig III-6's two minima, in
 #: percentage points: 2 % of the figure's 0-5 % e_p axis (shallower ripples are invisible
 #: on it).
-WELL_DEPTH = 0.1
+WELL_DEPTH = _tol("amplitude", "well depth, % points")
 
 
 def _wells(pts, depth=WELL_DEPTH):
@@ -238,8 +247,9 @@ def _check_freq(rows):
     ours = (f"out-unit minimum {_fmt(best[1])} % at omega = {_fmt(best[0])} rad/s; "
             f"{_fmt(e1) if e1 is not None else '-'} % at 1.0, "
             f"{_fmt(e01) if e01 is not None else '-'} % at 0.1")
-    holds = 0.35 <= best[0] <= 0.7 and e1 is not None and e01 is not None \
-        and e1 > 5 * best[1] and e01 > 5 * best[1]
+    k = _tol("frequency", "e_p at omega 1 and .1 over the optimum, factor")
+    holds = _in(best[0], _tol("frequency", "optimum omega, band (rad/s)")) and e1 is not None \
+        and e01 is not None and e1 > k * best[1] and e01 > k * best[1]
     return ours, bool(holds)
 
 
@@ -276,10 +286,11 @@ def _check_fs(rows):
     pts = _curve(rows, "rate_hz", "ep", variant="eq-raw")
     ep = dict(pts)
     slow = pts[0]
-    mid = [(f, e) for f, e in pts if 5 <= f <= 30]
+    mid = [(f, e) for f, e in pts if _in(f, _tol("sample-rate", "irregular band (Hz)"))]
     mid_irregular = any(b > a for (_, a), (_, b) in zip(mid, mid[1:], strict=False)) and \
         any(b < a for (_, a), (_, b) in zip(mid, mid[1:], strict=False))
-    fast_min = min(e for f, e in pts if 20 <= f < pts[-1][0]) if len(pts) > 2 else math.nan
+    fast = _tol("sample-rate", "fast from (Hz)")
+    fast_min = min(e for f, e in pts if fast <= f < pts[-1][0]) if len(pts) > 2 else math.nan
     fastest = pts[-1]
     ours = (f"eq-raw: {_fmt(slow[1])} % at {_fmt(slow[0])} Hz, 5-30 Hz "
             f"{[_fmt(e) for _, e in mid]} %, {_fmt(fastest[1])} % at {_fmt(fastest[0])} Hz "
@@ -318,7 +329,9 @@ def _check_a(rows):
         if None in (e1, e15, e2):
             return "grid lacks a = -1, -1.5, -2", None
         parts.append(f"{v}: {_fmt(e1)} / {_fmt(e15)} / {_fmt(e2)} %")
-        holds = holds and e1 < e15 < e2 and e2 >= 2 * e1 and e2 >= 5.0
+        k = _tol("plant-a", "e_p(-2) over e_p(-1), factor")
+        holds = holds and e1 < e15 < e2 and e2 >= k * e1 \
+            and e2 >= _tol("plant-a", "e_p(-2) at least")
     return "e_p at a = -1 / -1.5 / -2: " + "; ".join(parts), holds
 
 
@@ -347,7 +360,7 @@ def _check_b(rows):
             continue
         es = [e for _, e in pts]
         parts.append(f"{v}: {_fmt(min(es))}-{_fmt(max(es))} % for b in [1, 4]")
-        holds = holds and max(es) <= 2.5
+        holds = holds and max(es) <= _tol("plant-b", "output-error e_p for b in [1, 4] at most")
     return "; ".join(parts), holds if parts else None
 
 
@@ -383,7 +396,8 @@ def _check_zeta_den(rows):
     pts = [(z, e) for z, e in _curve(rows, "zeta1", "ep_den") if math.isfinite(e)]
     best = min(pts, key=lambda p: p[1])
     return (f"denominator e_p {_fmt(min(e for _, e in pts))}-{_fmt(max(e for _, e in pts))} %"
-            f", lowest at zeta = {_fmt(best[0])}"), bool(abs(best[0] - 0.5) <= 0.15)
+            f", lowest at zeta = {_fmt(best[0])}"), \
+        bool(abs(best[0] - 0.5) <= _tol("damping", "denominator minimum within of zeta .5"))
 
 
 def _check_zeta_num(rows):
@@ -393,7 +407,9 @@ def _check_zeta_num(rows):
     below = [z for z, n, d in pts if n < d]
     return (f"numerator e_p {_fmt(pts[0][1])} % at zeta = {_fmt(pts[0][0])} -> "
             f"{_fmt(pts[-1][1])} % at {_fmt(pts[-1][0])}; below the denominator at zeta = "
-            f"{[_fmt(z) for z in below] or 'none'}"), bool(below and min(below) > 1.0)
+            f"{[_fmt(z) for z in below] or 'none'}"), \
+        bool(below and min(below) > _tol("damping",
+                                         "numerator below the denominator from zeta above"))
 
 
 DAMPING = Study(
@@ -419,18 +435,22 @@ DAMPING = Study(
 
 
 # -- phase-gain (Figs III-12, III-13) and phase-margin (Fig III-14) -------------------------
+_PHASE_LIMIT = _tol("phase-gain", "phase limit (deg)")
+
+
 def _check_phase20(rows):
+    up_to = _tol("phase-gain", "phase limit holds up to (rad/s)")
     pts = [(o, p) for o, p in _curve(rows, "omega", "phase_deg", variant="mu=.05 sampled")
-           if o <= 20.0]
+           if o <= up_to]
     worst = max(pts, key=lambda p: abs(p[1]))
-    return (f"|phase| <= {_fmt(abs(worst[1]))} deg up to 20 rad/s (worst at "
-            f"{_fmt(worst[0])} rad/s)"), bool(pts and abs(worst[1]) <= 15.0 and
-                                             max(o for o, _ in pts) >= 20.0)
+    return (f"|phase| <= {_fmt(abs(worst[1]))} deg up to {up_to:g} rad/s (worst at "
+            f"{_fmt(worst[0])} rad/s)"), bool(pts and abs(worst[1]) <= _PHASE_LIMIT and
+                                             max(o for o, _ in pts) >= up_to)
 
 
 def _cross15(pts):
     for o, p in pts:
-        if not (math.isfinite(p) and abs(p) <= 15.0):
+        if not (math.isfinite(p) and abs(p) <= _PHASE_LIMIT):
             return o
     return None
 
@@ -447,7 +467,7 @@ def _check_gain(rows):
     pts = [(o, g, e) for (o, g), (_, e) in zip(
         _curve(rows, "omega", "gain_db", variant="mu=.05 sampled"),
         _curve(rows, "omega", "rms_error", variant="mu=.05 sampled"), strict=False)]
-    flat = [o for o, g, _ in pts if abs(g) <= 1.0]
+    flat = [o for o, g, _ in pts if abs(g) <= _tol("phase-gain", "gain flat within (dB)")]
     return (f"mu=.05: |gain| <= 1 dB at {len(flat)}/{len(pts)} frequencies; RMS error "
             f"{', '.join(f'{_fmt(e)}@{_fmt(o)}' for o, _, e in pts)}"), None
 
@@ -502,7 +522,7 @@ def _check_margin(data):
     parts, inside = [], True
     for s in summary:
         parts.append(f"{s['variant']} {_fmt(s['rate_hz'])} Hz: {_fmt(s['ratio_15deg'])}")
-        inside = inside and 0.1 <= s["ratio_15deg"] <= 0.25
+        inside = inside and _in(s["ratio_15deg"], _tol("phase-margin", "frequency ratio, band"))
     return "omega_15 / (2 pi f_s) = " + "; ".join(parts), bool(inside)
 
 
@@ -536,7 +556,8 @@ def _check_unmod_far(rows):
         es = [e for w, e in _curve(rows, "omega2", "ep_den", hb2=hb) if w > 2.0]
         if es:
             parts.append(f"h'={_fmt(hb)}: {_fmt(min(es))}-{_fmt(max(es))} % for omega_2 > 2")
-            holds = holds and max(es) <= 4.0
+            holds = holds and max(es) <= _tol("unmodelled-mode",
+                                              "denominator e_p for omega_2 > 2 at most")
     return "; ".join(parts), holds
 
 
