@@ -170,7 +170,7 @@ STUDY_TOLERANCES: dict[tuple[str, str], float | tuple[float, float]] = {
 }
 
 
-def study_tolerance(study: str, quantity: str):
+def study_tolerance(study: str, quantity: str) -> float | tuple[float, float]:
     """One criterion of :data:`STUDY_TOLERANCES`.
 
     Parameters
