@@ -1,9 +1,16 @@
 """Issue 8 benchmark suite: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
 
 Everything is measured in the same run (best of N, load average reported): the C reference is
-built here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/. Results go to
-benchmarks/results.json (atomically) with the machine's description; readme_section.py turns
-that file into the README's performance section.
+built here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/, with the
+parameter history (the work of the kernel and of ``LMS.run()``) and without it (``-DHIST=0``,
+the work of ``LMS.run(history="none")``). Printed ratios (issue 15 item 2):
+
+* ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
+  target <= 1.3;
+* ``LMS.update()`` given Python lists (and floats) / given float64 arrays, target <= 3.
+
+Results go to benchmarks/results.json (atomically) with the machine's description;
+readme_section.py turns that file into the README's performance section.
 """
 
 from __future__ import annotations
@@ -53,29 +60,38 @@ def machine() -> dict:
 _BUILT: set = set()
 
 
-def c_reference(n, m, r, N=N_REC) -> float:
+def c_reference(n, m, r, N=N_REC, hist=True) -> float:
+    """ns/sample of the C reference; ``hist=False``: the build that records predictions and
+    errors only (the work of ``LMS.run(history="none")``)."""
     BUILD.mkdir(exist_ok=True)
-    exe = BUILD / f"lms_ref_{n}_{m}_{r}"
-    if (n, m, r) not in _BUILT:  # built once per benchmark run, in the same run
+    exe = BUILD / f"lms_ref_{n}_{m}_{r}{'' if hist else '_nohist'}"
+    if (n, m, r, hist) not in _BUILT:  # built once per benchmark run, in the same run
         subprocess.run(["gcc", "-O3", "-march=native", f"-DNN={n}", f"-DMM={m}", f"-DRR={r}",
-                        str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
-        _BUILT.add((n, m, r))
+                        f"-DHIST={int(hist)}", str(HERE / "c_reference" / "lms_ref.c"), "-o",
+                        str(exe)], check=True)
+        _BUILT.add((n, m, r, hist))
     out = subprocess.run([str(exe), str(N), "50"], check=True, capture_output=True, text=True)
     return float(out.stdout.split()[0])
 
 
-def kernel_and_c(n, m, r, rounds=3) -> tuple[float, float, float]:
-    """Kernel, ``run()`` and C reference ns/sample, measured in interleaved rounds (best of
-    each), so that the ratio compares the two under the same machine state."""
-    tk = trun = tc = float("inf")
+def kernel_and_c(n, m, r, rounds=3) -> dict:
+    """Kernel, ``run()`` (history "all" and "none") and C reference (with and without the
+    parameter history) ns/sample, measured in interleaved rounds (best of each), so that the
+    ratios compare the two under the same machine state."""
+    best: dict = {}
     for _ in range(rounds):
-        a, b = kernel_ns(n, m, r)
-        tk, trun = min(tk, a), min(trun, b)
-        tc = min(tc, c_reference(n, m, r))
-    return tk, trun, tc
+        got = kernel_ns(n, m, r)
+        got["c_ns"] = c_reference(n, m, r)
+        got["c_nohist_ns"] = c_reference(n, m, r, hist=False)
+        for key, v in got.items():
+            best[key] = min(best.get(key, float("inf")), v)
+    return best
 
 
-def kernel_ns(n, m, r, N=N_REC) -> tuple[float, float]:
+def kernel_ns(n, m, r, N=N_REC) -> dict:
+    """ns/sample of the generated kernel alone (every parameter recorded, no check: the work
+    of the C reference) and of ``LMS.run()`` on fresh default filters (divergence check on),
+    with ``history="all"`` and ``history="none"``."""
     from equivsys.identify import LMS, _kernels
 
     rng = np.random.default_rng(0)
@@ -83,12 +99,18 @@ def kernel_ns(n, m, r, N=N_REC) -> tuple[float, float]:
     run_k, _ = _kernels.lms_kernels(0, n, n, m, r)
     H = (np.zeros((N, n)), np.zeros((N, n, r, m)), np.zeros((N, r)), np.zeros((N, r)))
     z = lambda *s: np.zeros(s)  # noqa: E731
+    opt = np.zeros(_kernels.N_OPT, dtype=np.int64)
     args = lambda: (Y, U, z(0), z(n), z(n, r, m), z(n, r), z(n, m), np.full(n, 1e-4),  # noqa: E731
-                    np.full(n, 1e-4), np.ones(r), np.ones(r), np.ones(m), False, 0, 0, *H)
+                    np.full(n, 1e-4), np.ones(r), np.ones(r), np.ones(m), np.ones(1 + r * m),
+                    opt, z(_kernels.N_PAR), np.array([0, 0, -1]), 1, *H)
     run_k(*args())
-    t_k = _best(lambda: run_k(*args()), 30) / N * 1e9
-    t_run = _best(lambda: LMS(n, m, r, mu=1e-4).run(Y, U), 15) / N * 1e9
-    return t_k, t_run
+    out = {"kernel_ns": _best(lambda: run_k(*args()), 30) / N * 1e9}
+    LMS(n, m, r, mu=1e-4).run(Y, U)
+    for hist in ("all", "none"):
+        filters = [LMS(n, m, r, mu=1e-4) for _ in range(15)]  # built outside the timing
+        out[f"run_{hist}_ns"] = _best(lambda fs=filters, h=hist: fs.pop().run(Y, U, history=h),
+                                      15) / N * 1e9
+    return out
 
 
 def numpy_lms_loop(Y, U, n, mu):
@@ -137,11 +159,17 @@ def padasip_ns(n, N=5000) -> float:
     return _best(go, 3) / N * 1e9
 
 
-def update_ns(n, m, r, calls=50_000) -> float:
+def update_ns(n, m, r, calls=50_000, kind="arrays") -> float:
+    """ns per ``LMS.update()`` call with the same sample given as float64 arrays, Python lists
+    or (m = r = 1) Python floats."""
     from equivsys.identify import LMS
 
     f = LMS(n, m, r, mu=1e-4)
     y, u = np.ones(r) * 0.1, np.ones(m)
+    if kind == "lists":
+        y, u = y.tolist(), u.tolist()
+    elif kind == "scalars":
+        y, u = float(y[0]), float(u[0])
     up = f.update
     up(y, u)
 
@@ -248,23 +276,39 @@ def run() -> str:
     lines = [f"machine: {data['machine']['cpu']}, {data['machine']['cores']} cores, "
              f"load {data['machine']['loadavg']}",
              f"LMS ns/sample, record {N_REC} (best of N, kernel and C interleaved in 3 rounds); "
-             "ratios to the C reference",
-             f"{'(n,m,r)':>10} {'kernel':>8} {'run()':>8} {'C -O3':>8} {'k/C':>6} "
-             f"{'numpy':>9} {'padasip':>9} {'pad/k':>7}"]
+             "kernel: every parameter recorded, as C; run(): a fresh default LMS (divergence "
+             "check on) with history 'all' / 'none'; C -O3 with / without the parameter "
+             "history",
+             f"{'(n,m,r)':>10} {'kernel':>8} {'run all':>8} {'run none':>9} {'C':>7} "
+             f"{'C nohist':>9} {'k/C':>5} {'all/C':>6} {'none/C-nohist':>14} {'numpy':>8} "
+             f"{'padasip':>8} {'pad/k':>6}"]
     for n, m, r in SIZES:
-        tk, trun, tc = kernel_and_c(n, m, r)
+        t = kernel_and_c(n, m, r)
+        tk, tc = t["kernel_ns"], t["c_ns"]
         tnp = numpy_ns(n, m, r)
         tpa = padasip_ns(n) if m == r == 1 else float("nan")
-        data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=trun, c_ns=tc,
-                                    numpy_ns=tnp, padasip_ns=tpa, ratio_c=tk / tc,
+        data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=t["run_all_ns"],
+                                    run_none_ns=t["run_none_ns"], c_ns=tc,
+                                    c_nohist_ns=t["c_nohist_ns"], numpy_ns=tnp, padasip_ns=tpa,
+                                    ratio_c=tk / tc, run_all_over_c=t["run_all_ns"] / tc,
+                                    run_none_over_c_nohist=t["run_none_ns"] / t["c_nohist_ns"],
                                     padasip_over_kernel=tpa / tk))
-        lines.append(f"{str((n, m, r)):>10} {tk:8.1f} {trun:8.1f} {tc:8.1f} {tk / tc:6.2f} "
-                     f"{tnp:9.0f} {tpa:9.0f} {tpa / tk:7.0f}")
-    lines.append("update() per call, ns (same y, u arrays)")
-    for n, m, r in [(1, 1, 1), (6, 2, 2)]:
-        t = update_ns(n, m, r)
-        data["update"].append(dict(size=[n, m, r], ns=t))
-        lines.append(f"{str((n, m, r)):>10} {t:8.0f}")
+        lines.append(f"{str((n, m, r)):>10} {tk:8.1f} {t['run_all_ns']:8.1f} "
+                     f"{t['run_none_ns']:9.1f} {tc:7.1f} {t['c_nohist_ns']:9.1f} "
+                     f"{tk / tc:5.2f} {t['run_all_ns'] / tc:6.2f} "
+                     f"{t['run_none_ns'] / t['c_nohist_ns']:14.2f} {tnp:8.0f} {tpa:8.0f} "
+                     f"{tpa / tk:6.0f}")
+    worst = max(k["run_none_over_c_nohist"] for k in data["kernels"])
+    lines.append(f"run(history='none') / C without history: worst {worst:.2f} over the sizes "
+                 "(target <= 1.3)")
+    lines.append("LMS.update() per call, ns (the same sample as float64 arrays / Python lists "
+                 "/ floats); ratio to arrays (target <= 3)")
+    for n, m, r in [(1, 1, 1), (6, 1, 1), (6, 2, 2)]:
+        ta, tl = update_ns(n, m, r), update_ns(n, m, r, kind="lists")
+        ts = update_ns(n, m, r, kind="scalars") if m == r == 1 else float("nan")
+        data["update"].append(dict(size=[n, m, r], ns=ta, lists_ns=tl, scalars_ns=ts))
+        lines.append(f"{str((n, m, r)):>10} {ta:8.0f} {tl:8.0f} {ts:8.0f}   lists {tl / ta:.2f}"
+                     + (f", floats {ts / ta:.2f}" if m == r == 1 else ""))
     b = batch_and_ceiling()
     data["batch"] = b
     lines.append(f"batch (2,1,1) {b['filters']} filters x {b['samples']} samples, "

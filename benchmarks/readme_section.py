@@ -25,21 +25,29 @@ def section(data: dict) -> str:
          f"Measured by `make bench` on {mc['cpu']} ({mc['cores']} cores, load average "
          f"{mc['loadavg'][0]:.2f}), numpy {mc['numpy']}, numba {mc['numba']}, {mc['time']}.", "",
          "LMS whole-record kernel, ns per sample (C reference: `gcc -O3 -march=native`, fixed "
-         "sizes, same work, built in the same run):", "",
-         "| (n, m, r) | equivsys kernel | `LMS.run()` | C reference | kernel / C | numpy loop "
-         "| padasip |", "|---|---|---|---|---|---|---|"]
+         "sizes, same work, built in the same run, with and without the parameter history; "
+         "`LMS.run()` on a fresh default filter, divergence check on):", "",
+         "| (n, m, r) | equivsys kernel | `LMS.run()` | `run(history=\"none\")` | C reference "
+         "| C, no history | kernel / C | none / C no history | numpy loop | padasip |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for k in data["kernels"]:
         pa = "–" if k["padasip_ns"] != k["padasip_ns"] else f"{k['padasip_ns']:.0f}"
+        none = k.get("run_none_ns", float("nan"))
+        cnh = k.get("c_nohist_ns", float("nan"))
         L.append(f"| {tuple(k['size'])} | {k['kernel_ns']:.1f} | {k['run_ns']:.1f} | "
-                 f"{k['c_ns']:.1f} | {k['ratio_c']:.2f} | {k['numpy_ns']:.0f} | {pa} |")
+                 f"{none:.1f} | {k['c_ns']:.1f} | {cnh:.1f} | {k['ratio_c']:.2f} | "
+                 f"{none / cnh:.2f} | {k['numpy_ns']:.0f} | {pa} |")
     b = data["batch"]
     L += ["", f"Batch engine (`equivsys.identify.run_batch`), {b['filters']} (2,1,1) filters × "
           f"{b['samples']} samples on {b['threads']} threads: {b['filter_samples_per_s']:.3g} "
           f"filter-samples/s, {b['fraction_of_ceiling']:.0%} of the memory-read ceiling "
           f"({b['ceiling_filter_samples_per_s']:.3g}, {b['read_bandwidth_GBps']:.1f} GB/s) "
           "measured in the same run.", ""]
-    u = ", ".join(f"{tuple(x['size'])}: {x['ns'] / 1e3:.2f} µs" for x in data["update"])
-    L += [f"Streaming `update()` per call: {u}.", "",
+    u = ", ".join(f"{tuple(x['size'])}: {x['ns'] / 1e3:.2f} µs"
+                  + (f" (lists {x['lists_ns'] / x['ns']:.2f} x)" if "lists_ns" in x else "")
+                  for x in data["update"])
+    L += [f"Streaming `update()` per call, float64 arrays (Python lists, ratio to arrays): {u}.",
+          "",
           "Redesign (realize + K + C + F), ms, over 200 calls:", "",
           "| n | p50 | p99 | max |", "|---|---|---|---|"]
     for n, v in data["redesign_ms"].items():

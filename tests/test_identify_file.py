@@ -104,15 +104,32 @@ def test_imlms_holds_the_known_modes(tmp_path):
                       known_model=known)
 
 
-def test_nlms_is_refused_clearly_until_the_option_exists(tmp_path):
-    import inspect
-
+def test_nlms_from_the_command_is_the_normalized_lms(tmp_path, capsys):
+    """--method nlms: LMS(normalized=True) (the steps of eqs 2.38/2.40 divided by
+    eps + |phi|^2) on unit-RMS data with a warm start, the same model as built by hand."""
+    assert main(["identify", str(TUTORIAL), "--input", "u", "--output", "y", "--dt", "0.2",
+                 "--order", "4", "--method", "nlms", "--out", str(tmp_path / "n")]) == 0
+    assert "nlms model of order 4" in capsys.readouterr().out
+    assert all((tmp_path / "n" / f).is_file() for f in FILES)
+    got = ArmaModel.from_dict(json.loads((tmp_path / "n" / "model.json").read_text()))
+    t = read_csv(TUTORIAL)
+    U, Y = t.columns(["u"]), t.columns(["y"])
+    ne = int(round(0.7 * len(t)))
     from equivsys.identify import LMS
 
-    if "normalized" in inspect.signature(LMS).parameters:
-        pytest.skip("LMS(normalized=True) is available")
-    with pytest.raises(FitError, match="not available yet"):
-        identify_file(TUTORIAL, ["u"], ["y"], 0.2, 2, "nlms", out=tmp_path / "n")
+    ys, us = np.sqrt(np.mean(Y[:ne] ** 2, axis=0)), np.sqrt(np.mean(U[:ne] ** 2, axis=0))
+    f = LMS(4, mu=0.1, normalized=True, warm_start=True, y_scale=ys, u_scale=us, dt=0.2)
+    f.run(Y[:ne], U[:ne])
+    np.testing.assert_allclose(got.alpha, f.alpha, rtol=1e-12)
+    np.testing.assert_allclose(got.beta, f.beta, rtol=1e-12)
+    assert fit_model("nlms", Y[:ne], U[:ne], 4, dt=0.2).alpha.tolist() == f.alpha.tolist()
+
+
+def test_a_diverging_lms_is_reported_in_one_line(tmp_path):
+    """A step size far too large: the divergence check flags it, and the command says so."""
+    with pytest.raises(FitError, match="mu: the lms filter diverged at sample"):
+        identify_file(TUTORIAL, ["u"], ["y"], 0.2, 4, "lms", out=tmp_path / "d", mu=50.0)
+    assert not (tmp_path / "d").exists()
 
 
 def test_public_measured_record_mimo(tmp_path):

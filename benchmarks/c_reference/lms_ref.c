@@ -3,6 +3,8 @@
  * "consistent" scaling (eqs 2.38/2.40): predict, error, update with the pre-update stores,
  * shift the stores, record alpha, beta, y_pred and error after every sample.
  * Sizes fixed at compile time: -DNN=n -DMM=m -DRR=r.  Prints the best ns/sample.
+ * -DHIST=0: record y_pred and error only, not alpha and beta (the work of LMS.run with
+ * history="none"; the default HIST=1 is that of history="all").
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +18,9 @@
 #endif
 #ifndef RR
 #define RR 1
+#endif
+#ifndef HIST
+#define HIST 1
 #endif
 
 static double now(void) {
@@ -65,11 +70,13 @@ static void run(long N, const double *Y, const double *U, double *ai, double *be
             for (int i = NN - 1; i > 0; i--) v[i][j] = v[i - 1][j];
             v[0][j] = U[k * MM + j] / us[j];
         }
+#if HIST
         for (int f = 0; f < NN; f++) Ha[k * NN + f] = a[f];
         for (int i = 0; i < NN; i++)
             for (int l = 0; l < RR; l++)
                 for (int j = 0; j < MM; j++)
                     Hb[((k * NN + i) * RR + l) * MM + j] = b[i][l][j];
+#endif
         for (int l = 0; l < RR; l++) {
             double y = yp[l] * ysr[l];
             Hy[k * RR + l] = y;

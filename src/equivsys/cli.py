@@ -455,7 +455,9 @@ def _add_identify(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--known-model", metavar="FILE",
                    help="imlms: a model.json whose modes are held fixed")
-    p.add_argument("--mu", type=float, help="lms/nlms/imlms step size (default 0.005)")
+    p.add_argument("--mu", type=float,
+                   help="lms/imlms step size (default 0.005); nlms: the fraction of the "
+                        "normalized step, 0 < mu <= 1 (default 0.1)")
     p.add_argument("--max-order", type=_int_at_least(1), default=10, metavar="N",
                    help="largest order tried by --order auto (default 10)")
     p.add_argument("--criterion", default="validation",

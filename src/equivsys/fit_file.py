@@ -16,7 +16,6 @@ part (:mod:`equivsys.validate`) and writes, atomically, into one folder:
 
 from __future__ import annotations
 
-import inspect
 import io
 import json
 import math
@@ -39,6 +38,9 @@ __all__ = ["METHODS", "FitError", "FitResult", "identify_file", "fit_model"]
 
 METHODS = ("arx", "rls", "lms", "nlms", "imlms")
 FILES = ("model.json", "fit.json", "modes.md", "compare.png", "residuals.png", "poles.png")
+#: Default step size of the normalized LMS (``--method nlms``): the step is divided by
+#: ``eps + |phi|^2``, so mu is a fraction of the a-posteriori correction (0 < mu <= 1).
+NLMS_MU = 0.1
 
 
 class FitError(ValueError):
@@ -104,8 +106,10 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
     method : {"arx", "rls", "lms", "nlms", "imlms"}
         :func:`~equivsys.identify.fit_arx` (batch least squares); :class:`~equivsys.identify.RLS`
         (exact warm start); :class:`~equivsys.identify.LMS` (eqs 2.38/2.40, on outputs and
-        inputs scaled to unit RMS, the YNORM/UNORM of Appendix II); its normalized variant; or
-        :class:`~equivsys.identify.IMLMS` (eqs 2.69/2.73) around the modes of ``known_model``.
+        inputs scaled to unit RMS, the YNORM/UNORM of Appendix II, with a warm start); its
+        normalized variant ``LMS(normalized=True)``; or :class:`~equivsys.identify.IMLMS`
+        (eqs 2.69/2.73, warm start) around the modes of ``known_model``. A recursive filter
+        that diverges (its divergence check) is a :class:`FitError` naming ``mu``.
     Y : ndarray, shape (N, r)
         Outputs.
     U : ndarray, shape (N, m)
@@ -115,7 +119,8 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
     dt : float, optional
         Sample period, s.
     mu : float, optional
-        LMS/IMLMS step size (default .005, the chapter III value).
+        LMS/IMLMS step size (default .005, the chapter III value); nlms: the fraction of the
+        normalized step, 0 < mu <= 1 (default :data:`NLMS_MU` = .1).
     known_model : ArmaModel, optional
         imlms: the model whose denominator is held fixed.
     direct : bool
@@ -156,20 +161,13 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
         f = RLS(order, m, r, dt=dt)
         f.run(Y, U)
         return f.model
-    step = 0.005 if mu is None else mu
+    step = (NLMS_MU if method == "nlms" else 0.005) if mu is None else mu
     scales: dict[str, Any] = dict(y_scale=_scale(Y), u_scale=_scale(U), dt=dt)
-    extra: dict[str, Any] = {}
     if method in ("lms", "nlms"):
-        params = inspect.signature(LMS).parameters
-        if method == "nlms":
-            if "normalized" not in params:
-                raise FitError("method nlms: the normalized LMS (LMS(normalized=True)) is not "
-                               "available yet in this version of equivsys; use lms, rls or arx")
-            extra["normalized"] = True
-        if "warm_start" in params:
-            extra["warm_start"] = True
-        lms = LMS(order, m, r, mu=step, **scales, **extra)
-        lms.run(Y, U)
+        lms = LMS(order, m, r, mu=step, warm_start=True, normalized=method == "nlms",
+                  **scales)
+        lms.run(Y, U, history="none")
+        _check_diverged(lms, method)
         return lms.model
     if known_model is None:
         raise FitError("known_model: the imlms method needs the model whose modes it holds "
@@ -180,11 +178,17 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
                        "for imlms (the incremental order is the difference)")
     if known_model.dt is not None and dt is not None and not math.isclose(known_model.dt, dt):
         raise FitError(f"known_model: sampled at dt = {known_model.dt} s, the record at {dt} s")
-    extra = {"warm_start": True} if "warm_start" in inspect.signature(IMLMS).parameters \
-        else {"guard": "count"}
-    im = IMLMS(known_model.alpha, p, m, r, step, step, **scales, **extra)
-    im.run(Y, U)
+    im = IMLMS(known_model.alpha, p, m, r, step, step, warm_start=True, **scales)
+    im.run(Y, U, history="none")
+    _check_diverged(im, method)
     return im.model
+
+
+def _check_diverged(f: LMS | IMLMS, method: str) -> None:
+    if f.diverged_at is not None:
+        raise FitError(f"mu: the {method} filter diverged at sample {f.diverged_at} of the "
+                       f"estimation record (step size {f.mu_beta.max():g} too large); give a "
+                       "smaller --mu")
 
 
 def _png(fig: Any) -> bytes:
@@ -224,7 +228,7 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
     known_model : path-like or ArmaModel, optional
         imlms: a ``model.json`` (or model) whose denominator is held fixed.
     mu : float, optional
-        LMS/IMLMS step size.
+        LMS/IMLMS/NLMS step size (defaults as in :func:`fit_model`).
     max_order : int
         Largest order tried by ``order="auto"``.
     criterion : {"validation", "aic", "one-step"}

@@ -8,8 +8,12 @@ import numpy as np
 
 
 def lms_reference(Y, U, n, n_beta, mu_a, mu_b, alpha0, beta0, output_error=False,
-                  known=None):
-    """LMS (known=None) or IMLMS (known = fixed alpha) in explicit lag notation."""
+                  known=None, normalized=False, eps=0.0, start=0):
+    """LMS (known=None) or IMLMS (known = fixed alpha) in explicit lag notation.
+
+    ``normalized``: the steps of 2.73 (2.38) and 2.40 divided by ``eps + |phi|^2``, phi the
+    stacked regressors of the r outputs (``sum_l sum_f w_l(k-f)^2 + r sum_ij u_j(k-i)^2``);
+    ``start``: no update before sample ``start`` (the warm start)."""
     N, r = Y.shape
     m = U.shape[1]
     af = np.zeros(0) if known is None else np.asarray(known, float)
@@ -40,6 +44,12 @@ def lms_reference(Y, U, n, n_beta, mu_a, mu_b, alpha0, beta0, output_error=False
                      + sum(beta[i - 1, l, j] * ulag(i, j)
                            for i in range(1, n_beta + 1) for j in range(m)))
             e[l] = Y[k, l] - yp[l]
+        if normalized:
+            phi2 = (np.sum(wv ** 2) + r * sum(ulag(i, j) ** 2 for i in range(1, n_beta + 1)
+                                               for j in range(m)))
+            e = e / (eps + phi2)
+        if k < start:
+            e = np.zeros(r)
         ai = ai + 2 * np.asarray(mu_a) * np.array([np.sum(e * wv[f]) for f in range(p)])
         for i in range(1, n_beta + 1):
             for l in range(r):

@@ -78,6 +78,18 @@ def _int_array(r: Reader, key: str, shape, lo: int | None = 0) -> np.ndarray:
     return a
 
 
+def _ident0_counters(r: Reader) -> np.ndarray:
+    """The restart point's counters: ``[samples, updates, diverged_at]``; files written before
+    the divergence flag hold the first two (the flag is then clear)."""
+    a = r.array("cnt", None, np.int64)
+    if a.shape == (2,):
+        a = np.append(a, -1)
+    if a.shape != (3,) or np.any(a[:2] < 0) or a[2] < -1:
+        raise ValueError(f"{r.where}.cnt: expected [samples, updates, diverged_at] (>= 0, "
+                         f">= 0, >= -1), got {a.tolist()}")
+    return a
+
+
 def controller_from_state(cls, d):
     """Rebuild an AdaptiveController from :func:`controller_state` (every entry checked).
 
@@ -133,7 +145,7 @@ def controller_from_state(cls, d):
     ctl._ident0 = LmsSnapshot(s0.array("ai", st.ai.shape), s0.array("beta", st.beta.shape),
                               s0.array("XS", st.XS.shape, finite=False),
                               s0.array("US", st.US.shape, finite=False),
-                              _int_array(s0, "cnt", (2,)))
+                              _ident0_counters(s0))
     # supervisor monitors
     cr = r.sub("conv")
     conv = ConvergenceMonitor(cr.int("window", 1, 10 ** 7), cr.float("tol", 0.0),

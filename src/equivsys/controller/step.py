@@ -268,7 +268,8 @@ def adaptive_core(st, y, y_com, u):
     (comp, ident, ident0, merit, window, conv, div, cf, ci, last_pred, probe_u, trace_t,
      trace_s, trace_th, ym, e, th, vals) = st
     Phi, Gamma, H, K, C, F, xh, innov, xnew = comp
-    ai, beta, XS, US, af, mua, mub, ysr, yst, us, w, yp, err, out, cnt, opt, ratio = ident
+    (ai, beta, XS, US, af, mua, mub, ysr, yst, us, w, yp, err, out, cnt, opt, ratio, par,
+     keep) = ident
     ms_s, ms_c, ms_buf, ms_cfg, ms_yamp = merit
     WY, WU, wcnt = window
     m = u.shape[0]
@@ -303,8 +304,12 @@ def adaptive_core(st, y, y_com, u):
                 status = LOSS | BAD_U
             else:
                 comp_advance_from(Phi, Gamma, K, xh, ym, y, u, innov, xnew)
+                # the filter's run-time options (regressor form, warm start/guard, normalized
+                # step); its divergence check is off here: the controller's own rule below
+                # restarts the identifier when a weight stops being finite
                 n_up = lms_sample(y, u, af, ai, beta, XS, US, mua, mub, ysr, yst, us,
-                                  opt[0] != 0, opt[1], cnt[0], w, yp, err, out)
+                                  opt[0] != 0, opt[1], opt[2] != 0, par[0], False, 0.0, ratio,
+                                  False, cnt[0], w, yp, err, out, keep)
                 cnt[1] += n_up
                 cnt[0] += 1
                 have_pred = True
@@ -429,7 +434,8 @@ def _decision_instant(st, t):
     """The bookkeeping of a decision instant and the decision code (figures V-3/V-4)."""
     (comp, ident, ident0, merit, window, conv, div, cf, ci, last_pred, probe_u, trace_t,
      trace_s, trace_th, ym, e, th, vals) = st
-    ai, beta, XS, US, af, mua, mub, ysr, yst, us, w, yp, err, out, cnt, opt, ratio = ident
+    (ai, beta, XS, US, af, mua, mub, ysr, yst, us, w, yp, err, out, cnt, opt, ratio, par,
+     keep) = ident
     ms_s, ms_c, ms_buf, ms_cfg, ms_yamp = merit
     cbuf, cci, ccf = conv
     di, df = div

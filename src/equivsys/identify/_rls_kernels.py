@@ -36,19 +36,21 @@ from typing import Any
 
 import numpy as np
 
-from equivsys.identify._kernels import _load_source
+from equivsys.identify._kernels import VEC_IN, _load_source
 
 __all__ = ["rls_layout", "rls_kernels", "RANK_TOL", "STEP_SIGNATURE"]
 
 #: Bump when the generated code changes (part of the cache file name via the source digest).
-GENERATOR_VERSION = 2
+GENERATOR_VERSION = 3
 #: Relative size of the smallest diagonal entry of R at which the exact start is taken.
 RANK_TOL = 1e-12
 #: RLS with more parameters than this uses the loop form (straight-line code grows as nt^2).
 MAX_STRAIGHT = 24
-#: Fixed signature of the streaming step: (buf, y, u, out, count, output_error, warm_start).
-STEP_SIGNATURE = ("int64(float64[::1], float64[::1], float64[::1], float64[::1], int64, "
-                  "boolean, int64)")
+#: Fixed signature of the streaming step: (buf, y, u, out, count, output_error, warm_start)
+#: (source text for a module that imports numba as ``nb``); ``y``, ``u`` any float64 vectors,
+#: read only, as for the LMS step (:data:`equivsys.identify._kernels.VEC_IN`).
+STEP_SIGNATURE = (f"nb.int64(nb.float64[::1], {VEC_IN}, {VEC_IN}, nb.float64[::1], nb.int64, "
+                  "nb.boolean, nb.int64)")
 
 _SCALARS = ("LAM", "ILAM", "SLAM", "PLIM", "PFAC", "INIT", "NEQ")
 
@@ -318,7 +320,7 @@ def _functions(*funcs) -> list[str]:
 def _loops_source(n, nb_, m, r) -> str:
     S = _header(n, nb_, m, r, "loop")
     S += _functions(_absorb, _finish, _init_sample, _sample_loops, _run_loops)
-    S += ["", _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE!r}, "),
+    S += ["", _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE}, "),
           inspect.getsource(_step_loops)]
     S += ["run = _run_loops", "step = _step_loops"]
     return "\n".join(S) + "\n"
@@ -480,7 +482,7 @@ def _straight_source(n, nb_, m, r) -> str:
         S += [f"        ypl = yp{l} * st{l}", f"        H_yp[k, {l}] = ypl",
               f"        H_err[k, {l}] = Y[k, {l}] - ypl"]
     S += saves + ["    return n_up", "", "",
-                  _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE!r}, "),
+                  _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE}, "),
                   "def step(buf, y, u, out, count, output_error, warm):",
                   f"    if y.shape[0] != {r} or u.shape[0] != {m} or out.shape[0] < {2 * r}:",
                   "        return -1",

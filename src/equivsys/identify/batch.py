@@ -81,9 +81,14 @@ def _batch_source(nf, p, nb_, m, r, oe, guard, unit, record) -> str:
             "ysr": Scalars(L["ysr"], (r,), const=ones(r) if unit else None),
             "yst": Scalars(L["yst"], (r,), const=ones(r) if unit else None),
             "us": Scalars(L["us"], (m,), const=ones(m) if unit else None),
-            "output_error": Const(bool(oe)), "guard": Const(int(guard)), "cnt": Expr("cnt"),
+            "output_error": Const(bool(oe)), "guard": Const(int(guard)),
+            # no normalized step and no divergence check in the batch engine (folded away)
+            "normalized": Const(False), "eps": Const(1.0), "check": Const(False),
+            "bound": Const(0.0), "ratio": Scalars("rt", (1 + r * m,)),
+            "diverged": Const(False), "cnt": Expr("cnt"),
             "w": Scalars(L["w"], (p, r)), "yp": Scalars(L["yp"], (r,)),
-            "err": Scalars(L["err"], (r,)), "out": Scalars(L["out"], (2 * r,))}
+            "err": Scalars(L["err"], (r,)), "out": Scalars(L["out"], (2 * r,)),
+            "keep": Scalars(L["keep"], (p + nb_ * r * m,))}
     body = generate_body(_kernels.lms_sample, bind, " " * 16, result="upd")
     if guard != 0:
         body.append(" " * 16 + "nup[j] += upd")
@@ -170,7 +175,9 @@ def run_batch(Y, U, n: int, *, mu=0.005, n_beta: int | None = None, mu_alpha=Non
 
     Case b gives exactly (bit for bit) the final estimates and errors of
     ``LMS(n, m, r, ...).run(Y[b], U[b])`` (or ``IMLMS(known_alpha, n, ...)`` when
-    ``known_alpha`` is given) with case b's parameters.
+    ``known_alpha`` is given) with case b's parameters, as long as that filter's divergence
+    check does not fire: the batch engine has no divergence check (a diverging case runs to
+    inf/NaN in IEEE arithmetic), no normalized step, and ``guard="count"`` is its warm start.
 
     Parameters
     ----------

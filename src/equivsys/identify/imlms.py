@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from equivsys.identify.lms import _LmsCore
+from equivsys.identify.lms import DIVERGENCE_BOUND, EPS, STATE_VERSION, _LmsCore
 from equivsys.identify.regressor import as_real_array, positive_int
 from equivsys.models import ArmaModel, combine_denominators
 from equivsys.state import Reader, register
@@ -24,7 +24,7 @@ from equivsys.state import Reader, register
 __all__ = ["IMLMS"]
 
 
-@register("imlms")
+@register("imlms", STATE_VERSION)
 class IMLMS(_LmsCore):
     """Incremental-Mode LMS: adapt only new modes while the known denominator stays fixed.
 
@@ -58,9 +58,21 @@ class IMLMS(_LmsCore):
         Initial numerator, physical units (default zeros).
     guard : {None, "listing", "count"}
         Warm-up guard: ``"listing"`` skips updates while the oldest stored output of output 1
-        is exactly zero (Appendix II); ``"count"`` skips the first n + p samples.
+        is exactly zero (Appendix II); ``"count"`` skips the first n + p samples (the same as
+        ``warm_start=True``).
     dt : float, optional
         Sample period in seconds, carried into :attr:`model`.
+    warm_start : bool
+        No update until the regressor stores hold real samples (the first n + p samples): the
+        ``"count"`` guard, and the meaning of RLS's ``warm_start``; not with
+        ``guard="listing"``. Default False.
+    normalized : bool
+        Normalized step: those of eqs 2.73 and 2.40 divided by ``eps + |phi(k)|^2``, phi the
+        prefiltered regressors w (2.72) and the inputs (:mod:`equivsys.identify.lms`).
+    eps : float
+        Regularization of the normalized step, > 0, squared internal units (default 1e-6).
+    divergence_bound : float or None
+        Divergence check, as for :class:`~equivsys.identify.LMS` (default 1e100; None: off).
 
     Examples
     --------
@@ -75,7 +87,8 @@ class IMLMS(_LmsCore):
                  mu_beta=0.005, *, n_beta: int | None = None,
                  regressor: str = "equation-error", normalization: str = "consistent",
                  y_scale=1.0, u_scale=1.0, alpha0=None, beta0=None, guard: str | None = None,
-                 dt: float | None = None):
+                 dt: float | None = None, warm_start: bool = False, normalized: bool = False,
+                 eps: float = EPS, divergence_bound: float | None = DIVERGENCE_BOUND):
         af = as_real_array(known_alpha, "known_alpha")
         if af.ndim != 1 or af.size < 1:
             raise ValueError(f"known_alpha: expected a non-empty 1-d array, got shape {af.shape}")
@@ -83,7 +96,8 @@ class IMLMS(_LmsCore):
         n_total = af.size + p
         n_beta = n_total if n_beta is None else positive_int(n_beta, "n_beta", 1, n_total)
         self._setup(np.ascontiguousarray(af.copy()), p, m, r, n_beta, mu_alpha, mu_beta,
-                    regressor, normalization, y_scale, u_scale, alpha0, beta0, guard, dt)
+                    regressor, normalization, y_scale, u_scale, alpha0, beta0, guard, dt,
+                    warm_start, normalized, eps, divergence_bound)
 
     @property
     def known_alpha(self) -> np.ndarray:
@@ -119,7 +133,8 @@ class IMLMS(_LmsCore):
 
     @classmethod
     def from_state_dict(cls, d) -> IMLMS:
-        """Rebuild from :meth:`state_dict` (every entry checked).
+        """Rebuild from :meth:`state_dict` (every entry checked). Version 1 dicts (without the
+        normalized step and divergence check) load as filters without them.
 
         Parameters
         ----------

@@ -30,16 +30,36 @@ class History:
 
     Attributes
     ----------
-    alpha : ndarray, shape (N, n) or (N, p)
-        Denominator estimates after each sample (IMLMS: the incremental coefficients).
-    beta : ndarray, shape (N, n_beta, r, m)
-        Numerator estimates after each sample, physical units.
+    alpha : ndarray, shape (K, n) or (K, p)
+        Denominator estimates (IMLMS: the incremental coefficients) after the samples listed in
+        :attr:`index`; K = N (one row per sample) unless ``run(..., history=...)`` asked for
+        fewer rows.
+    beta : ndarray, shape (K, n_beta, r, m)
+        Numerator estimates after the same samples, physical units.
     y_pred : ndarray, shape (N, r)
-        One-step prediction of each measurement from past data (before the update).
+        One-step prediction of each measurement from past data (before the update), every
+        sample.
     error : ndarray, shape (N, r)
-        ``y - y_pred``.
+        ``y - y_pred``, every sample.
     updates : int
-        Number of samples whose weights were updated (IMLMS guards can skip some).
+        Number of samples whose weights were updated (a warm start, a guard or a divergence
+        can skip some).
+    diverged_at : int or None
+        LMS/IMLMS with the divergence check: the index, in this record, of the first sample at
+        which a prediction, or a weight the update would give, stopped being finite or
+        exceeded the filter's ``divergence_bound`` (negative when the filter had been flagged
+        before this record began); None when no divergence was flagged.
+    index : ndarray of int, shape (K,), or None
+        The record's sample index of each row of ``alpha`` and ``beta``; None when there is
+        one row per sample (row k is after sample k).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from equivsys.identify import LMS
+    >>> h = LMS(2, mu=0.01).run(np.ones(10), np.ones(10), history=5)
+    >>> h.alpha.shape, h.index.tolist(), h.y_pred.shape, h.diverged_at
+    ((2, 2), [4, 9], (10, 1), None)
     """
 
     alpha: np.ndarray
@@ -47,6 +67,8 @@ class History:
     y_pred: np.ndarray
     error: np.ndarray
     updates: int
+    diverged_at: int | None = None
+    index: np.ndarray | None = None
 
 
 def as_real_array(value, name: str) -> np.ndarray:
@@ -76,8 +98,14 @@ def step_vector(value, length: int, name: str) -> np.ndarray:
     return arr
 
 
+#: Scales (YNORM, UNORM) must lie in this range, so that every scaled value, ratio of scales
+#: and product of two of them stays a normal, finite double.
+SCALE_RANGE = (1e-150, 1e150)
+
+
 def scale_vector(value, length: int, name: str) -> np.ndarray:
-    """Broadcast a positive scalar or per-channel scale to a new vector."""
+    """Broadcast a positive scalar or per-channel scale to a new vector (within
+    :data:`SCALE_RANGE`)."""
     arr = as_real_array(value, name)
     if arr.ndim == 0:
         arr = np.full(length, float(arr))
@@ -85,9 +113,94 @@ def scale_vector(value, length: int, name: str) -> np.ndarray:
         raise ValueError(f"{name}: expected a scalar or shape ({length},), got shape {arr.shape}")
     else:
         arr = arr.copy()
+    lo, hi = SCALE_RANGE
     if np.any(arr <= 0):
         raise ValueError(f"{name}: scales must be > 0, got {arr.tolist()}")
+    if np.any(arr < lo) or np.any(arr > hi):
+        raise ValueError(f"{name}: scales must lie between {lo:g} and {hi:g} (scaled signals "
+                         f"and coefficients must stay finite), got {arr.tolist()}")
     return arr
+
+
+def flag(value, name: str) -> bool:
+    """``value`` as a bool; TypeError naming ``name`` for anything but True/False."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def sample_period(value, name: str = "dt") -> float | None:
+    """A sample period in seconds (a positive finite number) or None, else a named error."""
+    if value is None:
+        return None
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer |
+                                                             np.floating):
+        raise TypeError(f"{name}: expected a positive sample period in seconds, got {value!r}")
+    v = float(value)
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"{name}: expected a positive sample period in seconds, got {value!r}")
+    return v
+
+
+_F64 = np.dtype(np.float64)
+
+
+def _step_vector(v):
+    """``v`` as a float64 vector without copying when it already is one; None when it is not
+    plainly a real vector (then the validator decides)."""
+    if type(v) is np.ndarray:
+        if v.dtype is _F64 and v.ndim == 1:
+            return v
+        if v.ndim > 1 or v.dtype.kind not in "biuf":
+            return None
+        return np.array(v, dtype=np.float64, ndmin=1)
+    try:
+        a = np.array(v, ndmin=1)
+    except (TypeError, ValueError):
+        return None
+    if a.ndim != 1 or a.dtype.kind not in "biuf":
+        return None
+    return a if a.dtype is _F64 else a.astype(np.float64)
+
+
+def step_vectors(y, u, sample):
+    """``(y, u)`` as the float64 vectors a fixed-signature step kernel takes.
+
+    The shared fast path of the identifiers' ``update()``: float64 vectors pass as they are
+    (the step kernels take any float64 vector, strided or read-only, see
+    :data:`equivsys.identify._kernels.VEC_IN`), Python numbers, lists, tuples and other real
+    arrays are converted once, so that no call fails in numba's dispatcher (whose type error
+    costs some 100 times a call).
+    Anything else goes to ``sample(y, u)``, the filter's validator, which raises the named error
+    or converts. Shapes and finiteness are left to the kernel (which changes nothing when they
+    are wrong; the caller then raises the validator's error).
+
+    Parameters
+    ----------
+    y, u : array_like
+        The sample, as given to ``update()``.
+    sample : callable
+        The validator ``(y, u) -> (y, u)``.
+
+    Returns
+    -------
+    y, u : ndarray
+        1-d float64.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y, u = step_vectors([1, 2], 0.5, None)
+    >>> y.dtype.name, y.tolist(), u.tolist()
+    ('float64', [1.0, 2.0], [0.5])
+    """
+    if type(y) is np.ndarray and type(u) is np.ndarray and y.dtype is _F64 and \
+            u.dtype is _F64 and y.ndim == 1 and u.ndim == 1:
+        return y, u  # the common case, in one test
+    ya, ua = _step_vector(y), _step_vector(u)
+    if ya is None or ua is None:
+        return sample(y, u)
+    return ya, ua
 
 
 def positive_int(value, name: str, low: int = 1, high: int | None = None) -> int:
@@ -99,6 +212,22 @@ def positive_int(value, name: str, low: int = 1, high: int | None = None) -> int
         rng = f">= {low}" if high is None else f"between {low} and {high}"
         raise ValueError(f"{name}: expected an integer {rng}, got {v}")
     return v
+
+
+def _record_matrix(v, name: str, cols: int) -> np.ndarray:
+    """A record ``(N, cols)`` (1-d when cols = 1) as a C-contiguous float64 matrix, checked;
+    float64 arrays skip the conversions (a record is long: only one pass over it)."""
+    if type(v) is np.ndarray and v.dtype is _F64:
+        if not np.isfinite(v).all():
+            raise ValueError(f"{name}: entries must be finite (got NaN or inf)")
+        a = v
+    else:
+        a = as_real_array(v, name)
+    if a.ndim == 1 and cols == 1:
+        a = a.reshape(-1, 1)
+    if a.ndim != 2 or a.shape[1] != cols:
+        raise ValueError(f"{name}: expected shape (N, {cols}), got {a.shape}")
+    return np.ascontiguousarray(a)
 
 
 class RecursiveFilter:
@@ -167,19 +296,11 @@ class RecursiveFilter:
         return np.ascontiguousarray(y), np.ascontiguousarray(u_arr.reshape(-1))
 
     def _record(self, Y, U):
-        Y = as_real_array(Y, "Y")
-        U = as_real_array(U, "U")
-        if Y.ndim == 1 and self._r == 1:
-            Y = Y.reshape(-1, 1)
-        if U.ndim == 1 and self._m == 1:
-            U = U.reshape(-1, 1)
-        if Y.ndim != 2 or Y.shape[1] != self._r:
-            raise ValueError(f"Y: expected shape (N, {self._r}), got {Y.shape}")
-        if U.ndim != 2 or U.shape[1] != self._m:
-            raise ValueError(f"U: expected shape (N, {self._m}), got {U.shape}")
+        Y = _record_matrix(Y, "Y", self._r)
+        U = _record_matrix(U, "U", self._m)
         if Y.shape[0] != U.shape[0]:
             raise ValueError(f"U: expected {Y.shape[0]} rows like Y, got {U.shape[0]}")
-        return np.ascontiguousarray(Y), np.ascontiguousarray(U)
+        return Y, U
 
     @property
     def m(self) -> int:

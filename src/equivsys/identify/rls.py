@@ -28,7 +28,13 @@ from __future__ import annotations
 import numpy as np
 
 from equivsys.identify import _rls_kernels
-from equivsys.identify.regressor import History, RecursiveFilter, as_real_array, positive_int
+from equivsys.identify.regressor import (
+    History,
+    RecursiveFilter,
+    as_real_array,
+    positive_int,
+    step_vectors,
+)
 from equivsys.models import ArmaModel
 from equivsys.state import Reader, register
 
@@ -184,26 +190,11 @@ class RLS(RecursiveFilter):
         >>> round(float(y_pred[0]), 6)
         0.4
         """
+        # float64 vectors go straight to the fixed-signature step, numbers and lists
+        # after one conversion (step_vectors, shared with LMS); the step checks the rest
+        ya, ua = step_vectors(y, u, self._sample)
         out = np.empty(2 * self._r)
-        used = -2
-        if type(y) is np.ndarray and type(u) is np.ndarray:
-            try:  # contiguous float64 vectors: straight to the fixed-signature step
-                used = self._step_k(self._buf, y, u, out, self._count, self._oe, self._warm)
-            except TypeError:
-                used = -2
-        else:  # numbers and lists: one cheap conversion, then the same step (which checks)
-            try:
-                ya = np.array(y, dtype=np.float64, ndmin=1)
-                ua = np.array(u, dtype=np.float64, ndmin=1)
-            except (TypeError, ValueError):
-                pass
-            else:
-                if ya.ndim == 1 and ua.ndim == 1:
-                    used = self._step_k(self._buf, ya, ua, out, self._count, self._oe,
-                                        self._warm)
-        if used == -2:  # anything else: validate and convert first (never the dispatcher)
-            y, u = self._sample(y, u)
-            used = self._step_k(self._buf, y, u, out, self._count, self._oe, self._warm)
+        used = self._step_k(self._buf, ya, ua, out, self._count, self._oe, self._warm)
         if used < 0:  # wrong shape or non-finite: nothing changed; raise the validator's error
             self._sample(y, u)
             raise ValueError("y, u: entries must be finite")  # pragma: no cover

@@ -122,10 +122,14 @@ def _run_identifier(f, Y, U, scenario: Scenario) -> History:
     lo = option(scenario, "identifier", "numerator_min_samples")
     hi = option(scenario, "identifier", "numerator_max_samples")
     parts = []
+    diverged_at = None
     for k0 in range(0, Y.shape[0], every):
         k1 = min(k0 + every, Y.shape[0])
         parts.append(f.run(Y[k0:k1], U[k0:k1]))
-        if not (np.all(np.isfinite(f.alpha)) and np.all(np.isfinite(f.beta))):
+        if diverged_at is None and parts[-1].diverged_at is not None:
+            diverged_at = k0 + parts[-1].diverged_at
+        if diverged_at is not None or not (np.all(np.isfinite(f.alpha))
+                                           and np.all(np.isfinite(f.beta))):
             continue  # diverged: keep recording, stop re-solving (the run reports it)
         n_hist = f.model.n
         if k1 >= lo + n_hist:
@@ -136,7 +140,7 @@ def _run_identifier(f, Y, U, scenario: Scenario) -> History:
                    beta=np.concatenate([p.beta for p in parts]),
                    y_pred=np.concatenate([p.y_pred for p in parts]),
                    error=np.concatenate([p.error for p in parts]),
-                   updates=sum(p.updates for p in parts))
+                   updates=sum(p.updates for p in parts), diverged_at=diverged_at)
 
 
 class RunInterrupted(Exception):  # noqa: N818 - it is a stop, not an error
@@ -299,6 +303,8 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None, *,
     metrics: dict = {"samples": int(t.size), "updates": int(hist.updates)}
     bad = ~(np.all(np.isfinite(hist.alpha), axis=1)
             & np.all(np.isfinite(hist.beta.reshape(t.size, -1)), axis=1))
+    if hist.diverged_at is not None:  # the LMS/IMLMS divergence check: estimates kept finite
+        bad[max(hist.diverged_at, 0):] = True
     metrics["diverged_at_s"] = float(t[np.argmax(bad)]) if bad.any() else None
 
     def ep(est, tru):
@@ -308,12 +314,15 @@ def run_scenario(scenario: Scenario, seed: int | None = None, progress=None, *,
     points = [(f"{ts:g}s", int(round(ts / dt)) - 1) for ts in at] if at else [("final", -1)]
     for tag, k in points:
         k = min(max(k, 0), t.size - 1) if k >= 0 else t.size - 1
+        # no e_p once the divergence check has flagged the filter (its estimates are frozen;
+        # without the check they are not finite, and ep() gives None)
+        diverged = hist.diverged_at is not None and k >= hist.diverged_at
         if inc is not None:
-            metrics[f"ep_alpha_inc_{tag}"] = ep(hist.alpha[k], inc)
+            metrics[f"ep_alpha_inc_{tag}"] = None if diverged else ep(hist.alpha[k], inc)
         else:
-            metrics[f"ep_alpha_{tag}"] = ep(hist.alpha[k], truth.alpha)
+            metrics[f"ep_alpha_{tag}"] = None if diverged else ep(hist.alpha[k], truth.alpha)
         if hist.beta.shape[1:] == truth.beta.shape:
-            metrics[f"ep_beta_{tag}"] = ep(hist.beta[k], truth.beta)
+            metrics[f"ep_beta_{tag}"] = None if diverged else ep(hist.beta[k], truth.beta)
     if hist.alpha.shape[1] == 1 and f.r == 1 and f.m == 1 and inc is None and not bad.any():
         metrics["alpha"] = float(hist.alpha[-1, 0])
         metrics["beta"] = float(hist.beta[-1, 0, 0, 0])
