@@ -1,9 +1,9 @@
-"""Issue 8 benchmark suite: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
+"""Identifier benchmarks: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
 
 Everything is measured in the same run (best of N, load average reported): the C reference is
 built here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/, with the
 parameter history (the work of the kernel and of ``LMS.run()``) and without it (``-DHIST=0``,
-the work of ``LMS.run(history="none")``). Printed ratios (issue 15 item 2):
+the work of ``LMS.run(history="none")``). Printed ratios:
 
 * ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
   target <= 1.3;
@@ -265,7 +265,7 @@ def _write_json(data: dict) -> None:
 
 
 def run() -> str:
-    """Run the issue-8 suite, write benchmarks/results.json and return the printed tables.
+    """Run the kernel suite, write benchmarks/results.json and return the printed tables.
 
     Returns
     -------

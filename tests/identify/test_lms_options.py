@@ -1,4 +1,4 @@
-"""LMS/IMLMS options (issue 15 item 2): warm start, normalized step, divergence check, history.
+"""LMS/IMLMS options: warm start, normalized step, divergence check, history.
 
 Each option is checked against an explicit statement of the thesis's equations it modifies
 (2.28/2.38/2.40 for LMS, 2.69/2.72/2.73/2.40 for IMLMS; ``reference.lms_reference``), against
@@ -14,7 +14,7 @@ from equivsys.state import StateFileError, dump, restore
 from .reference import lms_reference
 from .test_imlms import KNOWN
 from .test_imlms import data as imlms_data
-from .test_lms import SPEC02_ALPHA, SPEC02_BETA, arma_data
+from .test_lms import EXAMPLE_ALPHA, EXAMPLE_BETA, arma_data
 
 
 def _same_history(h1, h2):
@@ -23,7 +23,7 @@ def _same_history(h1, h2):
 
 
 def _spec02(N=400, seed=3):
-    return arma_data(SPEC02_ALPHA, SPEC02_BETA, N, np.random.default_rng(seed))
+    return arma_data(EXAMPLE_ALPHA, EXAMPLE_BETA, N, np.random.default_rng(seed))
 
 
 # -- warm start ----------------------------------------------------------------------------------
