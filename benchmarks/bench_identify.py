@@ -9,7 +9,8 @@ and a whole-record run() against numpy's least squares on the same regression.
   matrix (built beforehand, not timed); target <= 1. Also shown: lstsq including the building
   of the regression matrix from the record.
 
-Best of several repeats, the two sides of each ratio interleaved; the load average is printed.
+Best of several repeats of thread CPU time (``time.thread_time``), the two sides of each ratio
+interleaved; the load average is printed.
 """
 
 from __future__ import annotations
@@ -42,25 +43,31 @@ def _regression(y, u, n):
 
 
 def _best(fn, repeats: int) -> float:
+    """Min over ``repeats`` calls, in seconds of the calling thread's CPU time (the machine is
+    shared: time the core spends on other jobs is not counted; numpy's BLAS on one thread, as
+    benchmarks/run.py sets it, does all its work on this thread)."""
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.thread_time() - t0)
     return best
 
 
-def update_ratio(rounds: int = 5) -> tuple[float, float]:
-    """(RLS ns per update, LMS ns per update), interleaved, best of rounds."""
+def update_ratio(rounds: int = 5) -> tuple[float, float, float]:
+    """(RLS ns per update, LMS ns per update, LMS without its divergence check), interleaved,
+    best of rounds."""
     from equivsys.identify import LMS, RLS
 
     y, u = _record(N_CALLS + 200, seed=1)
     ys = [np.array([v]) for v in y]
     us = [np.array([v]) for v in u]
     rls, lms = RLS(N, M, R), LMS(N, M, R, mu=1e-3)
+    bare = LMS(N, M, R, mu=1e-3, divergence_bound=None)
     for k in range(200):  # past the exact start
         rls.update(ys[k], us[k])
         lms.update(ys[k], us[k])
+        bare.update(ys[k], us[k])
     assert rls.initialized
     pairs = list(zip(ys[200:], us[200:], strict=True))
 
@@ -72,11 +79,12 @@ def update_ratio(rounds: int = 5) -> tuple[float, float]:
                 up(a, b)
         return go
 
-    t_rls = t_lms = np.inf
+    t_rls = t_lms = t_bare = np.inf
     for _ in range(rounds):
         t_rls = min(t_rls, _best(stream(rls), 1))
         t_lms = min(t_lms, _best(stream(lms), 1))
-    return t_rls / len(pairs) * 1e9, t_lms / len(pairs) * 1e9
+        t_bare = min(t_bare, _best(stream(bare), 1))
+    return tuple(t / len(pairs) * 1e9 for t in (t_rls, t_lms, t_bare))
 
 
 def list_ratio(rounds: int = 5) -> tuple[float, float]:
@@ -104,36 +112,32 @@ def list_ratio(rounds: int = 5) -> tuple[float, float]:
     return t_list / N_CALLS * 1e9, t_arr / N_CALLS * 1e9
 
 
-def run_ratio(rounds: int = 5) -> tuple[float, float, float]:
-    """(RLS.run, lstsq on the built matrix, build + lstsq, lstsq on one BLAS thread), in s."""
+def run_ratio(rounds: int = 5) -> tuple[float, float, float, float]:
+    """(RLS.run, lstsq on the built matrix, build + lstsq: thread CPU time; lstsq wall clock),
+    in s. The CPU times are complete when numpy's BLAS runs on this one thread (benchmarks/run.py
+    sets ``OPENBLAS_NUM_THREADS=1`` unless it is set); the wall-clock lstsq is shown beside."""
     from equivsys.identify import RLS
 
     y, u = _record(N_RUN)
     RLS(N, M, R).run(y[:100], u[:100])  # compile outside the timing
     X, t = _regression(y, u, N)
-    t_run = t_ls = t_all = np.inf
+    t_run = t_ls = t_all = t_wall = np.inf
     for _ in range(rounds):
         f = RLS(N, M, R)
         t_run = min(t_run, _best(lambda f=f: f.run(y, u), 1))
         t_ls = min(t_ls, _best(lambda: np.linalg.lstsq(X, t, rcond=None), 1))
         t_all = min(t_all, _best(lambda: np.linalg.lstsq(*_regression(y, u, N), rcond=None),
                                  1))
-    t_ls1 = np.nan
-    try:  # numpy's BLAS threads compete with other jobs: also time lstsq on one thread
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
-    if threadpool_limits is not None:
-        with threadpool_limits(limits=1):
-            t_ls1 = min(_best(lambda: np.linalg.lstsq(X, t, rcond=None), 1)
-                        for _ in range(rounds))
+        t0 = time.perf_counter()
+        np.linalg.lstsq(X, t, rcond=None)
+        t_wall = min(t_wall, time.perf_counter() - t0)
     # the two answers agree (the RLS exact start: lambda = 1 gives least squares)
     f = RLS(N, M, R)
     f.run(y, u)
     theta = np.linalg.lstsq(X, t, rcond=None)[0]
     rel = np.linalg.norm(f.model.parameters() - theta) / np.linalg.norm(theta)
     assert rel < 1e-6, rel
-    return t_run, t_ls, t_all, t_ls1
+    return t_run, t_ls, t_all, t_wall
 
 
 def run() -> str:
@@ -144,21 +148,24 @@ def run() -> str:
     str
         The ratios and the timings they come from.
     """
-    rls_ns, lms_ns = update_ratio()
+    rls_ns, lms_ns, bare_ns = update_ratio()
     list_ns, arr_ns = list_ratio()
-    t_run, t_ls, t_all, t_ls1 = run_ratio()
+    t_run, t_ls, t_all, t_wall = run_ratio()
     load = os.getloadavg()[0]
-    lines = [f"load average {load:.2f}; (n, m, r) = ({N}, {M}, {R})",
+    blas = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
+    lines = [f"load average {load:.2f}; (n, m, r) = ({N}, {M}, {R}); thread CPU time, best of "
+             f"rounds; OPENBLAS_NUM_THREADS={blas}",
              f"RLS.update() / LMS.update():            {rls_ns / lms_ns:.2f}  "
              f"({rls_ns:.0f} ns / {lms_ns:.0f} ns per call; target <= 1.5)",
+             f"RLS.update() / LMS.update(), LMS check off: {rls_ns / bare_ns:.2f}  "
+             f"({rls_ns:.0f} ns / {bare_ns:.0f} ns per call)",
              f"RLS.update() lists / float64 arrays:      {list_ns / arr_ns:.2f}  "
              f"({list_ns:.0f} ns / {arr_ns:.0f} ns per call; target <= 3)",
              f"RLS.run() / numpy.linalg.lstsq, N = {N_RUN}: {t_run / t_ls:.2f}  "
              f"({1e3 * t_run:.1f} ms / {1e3 * t_ls:.1f} ms; target <= 1)",
              f"RLS.run() / (regression matrix + lstsq):  {t_run / t_all:.2f}  "
              f"({1e3 * t_run:.1f} ms / {1e3 * t_all:.1f} ms)",
-             f"RLS.run() / lstsq on one BLAS thread:     {t_run / t_ls1:.2f}  "
-             f"({1e3 * t_run:.1f} ms / {1e3 * t_ls1:.1f} ms)"]
+             f"lstsq wall clock (perf_counter):          {1e3 * t_wall:.1f} ms"]
     return "\n".join(lines)
 
 

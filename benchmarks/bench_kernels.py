@@ -1,9 +1,10 @@
 """Identifier benchmarks: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
 
 Everything is measured in the same run (best of N, load average reported): the C reference is
-built here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/, with the
-parameter history (the work of the kernel and of ``LMS.run()``) and without it (``-DHIST=0``,
-the work of ``LMS.run(history="none")``). Printed ratios:
+built here with ``gcc -O3 -march=native -ffp-contract=off`` (the kernel's IEEE operations, no
+fused multiply-adds: the kernel's numbers are pinned bit for bit) at fixed sizes into
+benchmarks/build/, with the parameter history (the work of the kernel and of ``LMS.run()``) and
+without it (``-DHIST=0``, the work of ``LMS.run(history="none")``). Printed ratios:
 
 * ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
   target <= 1.3;
@@ -32,12 +33,16 @@ SIZES = [(1, 1, 1), (2, 1, 1), (2, 2, 2), (6, 1, 1), (6, 2, 2), (10, 2, 2)]
 N_REC = 20_000  # record length of the kernel timings (history fits in L2, as in C)
 
 
-def _best(fn, repeats=7):
+def _best(fn, repeats=7, clock=time.thread_time):
+    """Min over ``repeats`` calls of ``fn``, in seconds of ``clock``: by default the calling
+    thread's CPU time (single-threaded work on a machine shared with other jobs: the time the
+    other jobs take the core away is not counted); ``time.perf_counter`` for multi-threaded
+    work."""
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -60,29 +65,36 @@ def machine() -> dict:
 _BUILT: set = set()
 
 
-def c_reference(n, m, r, N=N_REC, hist=True) -> float:
+def c_reference(n, m, r, N=N_REC, hist=True, fma=False) -> float:
     """ns/sample of the C reference; ``hist=False``: the build that records predictions and
-    errors only (the work of ``LMS.run(history="none")``)."""
+    errors only (the work of ``LMS.run(history="none")``). Built with ``-ffp-contract=off``:
+    the same IEEE operations, in the same order, as the kernel (whose numbers are pinned bit
+    for bit); ``fma=True`` lets gcc contract ``a * b + c`` into fused multiply-adds (other
+    roundings, a shorter dependency chain), shown beside for information."""
     BUILD.mkdir(exist_ok=True)
-    exe = BUILD / f"lms_ref_{n}_{m}_{r}{'' if hist else '_nohist'}"
-    if (n, m, r, hist) not in _BUILT:  # built once per benchmark run, in the same run
-        subprocess.run(["gcc", "-O3", "-march=native", f"-DNN={n}", f"-DMM={m}", f"-DRR={r}",
-                        f"-DHIST={int(hist)}", str(HERE / "c_reference" / "lms_ref.c"), "-o",
-                        str(exe)], check=True)
-        _BUILT.add((n, m, r, hist))
+    tag = f"{'' if hist else '_nohist'}{'_fma' if fma else ''}"
+    exe = BUILD / f"lms_ref_{n}_{m}_{r}{tag}"
+    if (n, m, r, hist, fma) not in _BUILT:  # built once per benchmark run, in the same run
+        subprocess.run(["gcc", "-O3", "-march=native",
+                        "-ffp-contract=fast" if fma else "-ffp-contract=off", f"-DNN={n}",
+                        f"-DMM={m}", f"-DRR={r}", f"-DHIST={int(hist)}",
+                        str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
+        _BUILT.add((n, m, r, hist, fma))
     out = subprocess.run([str(exe), str(N), "50"], check=True, capture_output=True, text=True)
     return float(out.stdout.split()[0])
 
 
 def kernel_and_c(n, m, r, rounds=3) -> dict:
     """Kernel, ``run()`` (history "all" and "none") and C reference (with and without the
-    parameter history) ns/sample, measured in interleaved rounds (best of each), so that the
-    ratios compare the two under the same machine state."""
+    parameter history; without it also with fused multiply-adds) ns/sample, measured in
+    interleaved rounds (best of each), so that the ratios compare the two under the same
+    machine state."""
     best: dict = {}
     for _ in range(rounds):
         got = kernel_ns(n, m, r)
         got["c_ns"] = c_reference(n, m, r)
         got["c_nohist_ns"] = c_reference(n, m, r, hist=False)
+        got["c_nohist_fma_ns"] = c_reference(n, m, r, hist=False, fma=True)
         for key, v in got.items():
             best[key] = min(best.get(key, float("inf")), v)
     return best
@@ -188,7 +200,7 @@ def batch_and_ceiling(B=10_000, N=2_000) -> dict:
     rng = np.random.default_rng(0)
     Y, U = rng.standard_normal((B, N)), rng.standard_normal((B, N))
     run_batch(Y[:16, :100], U[:16, :100], 2, mu=1e-3)
-    t = _best(lambda: run_batch(Y, U, 2, mu=1e-3), 7)
+    t = _best(lambda: run_batch(Y, U, 2, mu=1e-3), 7, clock=time.perf_counter)
 
     @nb.njit(parallel=True, cache=False)
     def stream(a, b):  # read both inputs once: the bandwidth the batch engine needs
@@ -201,7 +213,7 @@ def batch_and_ceiling(B=10_000, N=2_000) -> dict:
         return s
 
     stream(Y[:4], U[:4])
-    tc = _best(lambda: stream(Y, U), 7)
+    tc = _best(lambda: stream(Y, U), 7, clock=time.perf_counter)
     fs = B * N / t
     ceil = B * N / tc
     return dict(filters=B, samples=N, threads=nb.get_num_threads(), filter_samples_per_s=fs,
@@ -277,10 +289,12 @@ def run() -> str:
              f"load {data['machine']['loadavg']}",
              f"LMS ns/sample, record {N_REC} (best of N, kernel and C interleaved in 3 rounds); "
              "kernel: every parameter recorded, as C; run(): a fresh default LMS (divergence "
-             "check on) with history 'all' / 'none'; C -O3 with / without the parameter "
-             "history",
+             "check on) with history 'all' / 'none'; C -O3 -ffp-contract=off with / without the "
+             "parameter history; C fma: without history, gcc allowed to fuse multiply-adds "
+             "(other roundings), for information",
              f"{'(n,m,r)':>10} {'kernel':>8} {'run all':>8} {'run none':>9} {'C':>7} "
-             f"{'C nohist':>9} {'k/C':>5} {'all/C':>6} {'none/C-nohist':>14} {'numpy':>8} "
+             f"{'C nohist':>9} {'C fma':>6} {'k/C':>5} {'all/C':>6} {'none/C-nohist':>14} "
+             f"{'none/fma':>8} {'numpy':>8} "
              f"{'padasip':>8} {'pad/k':>6}"]
     for n, m, r in SIZES:
         t = kernel_and_c(n, m, r)
@@ -289,14 +303,17 @@ def run() -> str:
         tpa = padasip_ns(n) if m == r == 1 else float("nan")
         data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=t["run_all_ns"],
                                     run_none_ns=t["run_none_ns"], c_ns=tc,
-                                    c_nohist_ns=t["c_nohist_ns"], numpy_ns=tnp, padasip_ns=tpa,
+                                    c_nohist_ns=t["c_nohist_ns"],
+                                    c_nohist_fma_ns=t["c_nohist_fma_ns"], numpy_ns=tnp,
+                                    padasip_ns=tpa,
                                     ratio_c=tk / tc, run_all_over_c=t["run_all_ns"] / tc,
                                     run_none_over_c_nohist=t["run_none_ns"] / t["c_nohist_ns"],
                                     padasip_over_kernel=tpa / tk))
         lines.append(f"{str((n, m, r)):>10} {tk:8.1f} {t['run_all_ns']:8.1f} "
                      f"{t['run_none_ns']:9.1f} {tc:7.1f} {t['c_nohist_ns']:9.1f} "
-                     f"{tk / tc:5.2f} {t['run_all_ns'] / tc:6.2f} "
-                     f"{t['run_none_ns'] / t['c_nohist_ns']:14.2f} {tnp:8.0f} {tpa:8.0f} "
+                     f"{t['c_nohist_fma_ns']:6.1f} {tk / tc:5.2f} {t['run_all_ns'] / tc:6.2f} "
+                     f"{t['run_none_ns'] / t['c_nohist_ns']:14.2f} "
+                     f"{t['run_none_ns'] / t['c_nohist_fma_ns']:8.2f} {tnp:8.0f} {tpa:8.0f} "
                      f"{tpa / tk:6.0f}")
     worst = max(k["run_none_over_c_nohist"] for k in data["kernels"])
     lines.append(f"run(history='none') / C without history: worst {worst:.2f} over the sizes "

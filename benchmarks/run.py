@@ -1,12 +1,14 @@
 """`make bench`: run every benchmarks/bench_*.py module's ``run()`` and print its table.
 
 Timing lives here, never in the test suite. Each module measures its own baseline in the same
-run and prints ratios against it.
+run and prints ratios against it, in thread CPU time (best of rounds), with numpy's BLAS on one
+thread unless ``OPENBLAS_NUM_THREADS`` says otherwise.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import os
 import platform
 import sys
 import time
@@ -14,6 +16,10 @@ from pathlib import Path
 
 
 def main() -> int:
+    # single-threaded numpy/BLAS unless told otherwise: the benchmarks time thread CPU time
+    # (the machine may be shared), which is the whole work only on one thread
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     here = Path(__file__).parent
     print(f"equivsys benchmarks on {platform.machine()} {platform.processor() or ''} "
           f"python {platform.python_version()}")

@@ -2,7 +2,9 @@
  * Same algorithm and work as the numba whole-record kernel for LMS, equation-error regressor,
  * "consistent" scaling (eqs 2.38/2.40): predict, error, update with the pre-update stores,
  * shift the stores, record alpha, beta, y_pred and error after every sample.
- * Sizes fixed at compile time: -DNN=n -DMM=m -DRR=r.  Prints the best ns/sample.
+ * Sizes fixed at compile time: -DNN=n -DMM=m -DRR=r.  Prints the best ns/sample of thread CPU
+ * time (CLOCK_THREAD_CPUTIME_ID, as time.thread_time on the Python side). Built with
+ * -ffp-contract=off by bench_kernels.py: the kernel's IEEE operations, no fused multiply-adds.
  * -DHIST=0: record y_pred and error only, not alpha and beta (the work of LMS.run with
  * history="none"; the default HIST=1 is that of history="all").
  */
@@ -25,7 +27,7 @@
 
 static double now(void) {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); /* CPU time: as the Python side */
     return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 

@@ -22,7 +22,7 @@ def _same_history(h1, h2):
                for a in ("alpha", "beta", "y_pred", "error")) and h1.updates == h2.updates
 
 
-def _spec02(N=400, seed=3):
+def _example_record(N=400, seed=3):
     return arma_data(EXAMPLE_ALPHA, EXAMPLE_BETA, N, np.random.default_rng(seed))
 
 
@@ -31,7 +31,7 @@ def _spec02(N=400, seed=3):
 def test_warm_start_eqs_2_38_2_40_skip_the_first_n_samples():
     """warm_start=True: eqs 2.38/2.40 apply from sample n on (the stores then hold real
     samples); before that the weights stay at alpha0/beta0."""
-    Y, U = _spec02(200)
+    Y, U = _example_record(200)
     mu_a, mu_b = np.array([0.01, 0.02]), np.array([0.03, 0.015])
     b0 = np.full((2, 2, 2), 0.1)
     f = LMS(2, 2, 2, mu_alpha=mu_a, mu_beta=mu_b, alpha0=[0.5, 0.1], beta0=b0,
@@ -46,7 +46,7 @@ def test_warm_start_eqs_2_38_2_40_skip_the_first_n_samples():
 def test_warm_start_has_the_meaning_of_rls_warm_start():
     """The same samples are skipped by LMS (eqs 2.38/2.40), IMLMS (2.73/2.40) and RLS (2.16):
     those before the store is full."""
-    Y, U = _spec02(50)
+    Y, U = _example_record(50)
     for n, nb in ((2, 2), (3, 1)):
         rls = RLS(n, 2, 2, n_beta=nb, warm_start=True)
         lms = LMS(n, 2, 2, n_beta=nb, mu=1e-3, warm_start=True)
@@ -74,7 +74,7 @@ def test_imlms_warm_start_is_the_count_guard_bit_for_bit(regressor):
 def test_normalized_eqs_2_38_2_40_match_reference(regressor):
     """NLMS: the steps of 2.38/2.40 divided by eps + |phi|^2 (the r stacked regressors);
     2x2, per-coefficient step sizes, a y_scale that makes the internal units differ."""
-    Y, U = _spec02(300)
+    Y, U = _example_record(300)
     mu_a, mu_b = np.array([0.1, 0.2]), np.array([0.3, 0.15])
     b0 = np.full((2, 2, 2), 0.05)
     f = LMS(2, 2, 2, mu_alpha=mu_a, mu_beta=mu_b, alpha0=[0.5, 0.1], beta0=b0,
@@ -127,7 +127,7 @@ def test_normalized_lms_matches_padasip_filter_nlms():
 def test_normalized_step_does_not_depend_on_the_signal_scale():
     """The same mu on a record 10^4 times larger (eps scaled with |phi|^2) gives the same
     alphas and betas, where plain LMS (eqs 2.38/2.40) with that mu diverges on it."""
-    Y, U = _spec02(2000)
+    Y, U = _example_record(2000)
     c = 1e4
     a = LMS(2, 2, 2, mu=0.2, normalized=True, eps=1e-6)
     b = LMS(2, 2, 2, mu=0.2, normalized=True, eps=1e-6 * c * c)
@@ -143,7 +143,7 @@ def test_normalized_step_does_not_depend_on_the_signal_scale():
 def test_normalized_run_equals_update_and_generic_kernel():
     """The option is a run-time flag of one kernel: generated and generic kernels, record
     and streaming calls agree bit for bit."""
-    Y, U = _spec02(300)
+    Y, U = _example_record(300)
     kw = dict(mu=0.2, normalized=True, warm_start=True, y_scale=[2.0, 0.5], u_scale=3.0)
     f, g, s = (LMS(2, 2, 2, **kw) for _ in range(3))
     g._run_k = _kernels.lms_run
@@ -173,7 +173,7 @@ def _first_divergence(h_ieee, bound):
 def test_divergence_is_flagged_at_its_first_sample_and_weights_stay_finite(bound):
     """mu far too large for eqs 2.38/2.40: History.diverged_at is the first sample whose
     update the check refuses; the weights are those before it from then on, never inf/NaN."""
-    Y, U = _spec02(400)
+    Y, U = _example_record(400)
     kw = dict(mu=3.0, y_scale=2.0, u_scale=0.5)
     ieee = LMS(2, 2, 2, divergence_bound=None, **kw)
     with np.errstate(all="ignore"):
@@ -202,7 +202,7 @@ def test_divergence_is_flagged_at_its_first_sample_and_weights_stay_finite(bound
 def test_unstable_output_error_prediction_is_flagged():
     """Output-error regressor (the listing's predicted outputs, eq 2.69) with an unstable
     frozen model: the prediction grows past the bound; the (unchanged) weights stay."""
-    Y, U = _spec02(300)
+    Y, U = _example_record(300)
     f = LMS(1, 2, 2, mu=0.0, alpha0=[1.5], beta0=np.full((1, 2, 2), 0.1),
             regressor="output-error", divergence_bound=1e8)
     h = f.run(Y, U)
@@ -213,7 +213,7 @@ def test_unstable_output_error_prediction_is_flagged():
 
 def test_check_changes_nothing_on_a_converging_run():
     """With no divergence the check leaves every number of eqs 2.28/2.38/2.40 as they are."""
-    Y, U = _spec02(600)
+    Y, U = _example_record(600)
     for kw in (dict(), dict(regressor="output-error", mu=0.01), dict(normalization="listing")):
         a = LMS(2, 2, 2, **kw)
         b = LMS(2, 2, 2, divergence_bound=None, **kw)
@@ -222,7 +222,7 @@ def test_check_changes_nothing_on_a_converging_run():
 
 def test_snapshot_restore_clears_the_flag():
     """A diverged filter (eqs 2.38/2.40 with mu too large) restarts from its snapshot."""
-    Y, U = _spec02(300)
+    Y, U = _example_record(300)
     f = LMS(2, 2, 2, mu=3.0)
     s = f.snapshot()
     f.run(Y, U, history="none")
@@ -236,7 +236,7 @@ def test_snapshot_restore_clears_the_flag():
 @pytest.mark.parametrize("N", [0, 1, 7, 300])
 def test_history_every_k_final_none_are_the_rows_of_all(N):
     """The kept rows are those of the full trajectory of eqs 2.38/2.40, bit for bit."""
-    Y, U = _spec02(max(N, 1))
+    Y, U = _example_record(max(N, 1))
     Y, U = Y[:N], U[:N]
     kw = dict(mu=0.02, y_scale=2.0, u_scale=[0.5, 1.5])
     full = LMS(2, 2, 2, **kw).run(Y, U)
@@ -281,7 +281,7 @@ def _inputs(y, u):
 def test_update_accepts_every_real_vector_form_like_arrays(make):
     """Lists, tuples, numpy scalars, strided and read-only vectors: the same sample of eqs
     2.38/2.40 (LMS), 2.69/2.73 (normalized IMLMS), 2.16 (RLS) as float64 arrays."""
-    Y, U = _spec02(40)
+    Y, U = _example_record(40)
     ref = make()
     outs = [ref.update(Y[k], U[k]) for k in range(40)]
     for j in range(6):
@@ -361,7 +361,7 @@ def test_state_dict_round_trip_continues_bit_identically(make, tmp_path):
     options and divergence flag exactly as the uninterrupted one."""
     from equivsys.state import load_state, save_state
 
-    Y, U = _spec02(300)
+    Y, U = _example_record(300)
     whole = make()
     h = whole.run(Y, U)
     first = make()
@@ -382,7 +382,7 @@ def test_version_1_state_dict_loads_without_the_new_options():
     """A dict from before these options (no normalized/eps/divergence_bound/diverged_at
     keys, version 1) describes a filter without them, and loads as one."""
     f = LMS(2, 2, 2, mu=0.01)
-    f.run(*_spec02(20))
+    f.run(*_example_record(20))
     d = dump(f)
     for key in ("normalized", "eps", "divergence_bound", "diverged_at"):
         del d[key]

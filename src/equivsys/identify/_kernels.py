@@ -57,7 +57,7 @@ N_CNT = 3
 SKIPPED, UPDATED, DIVERGED = 0, 1, 2
 
 #: Bump when the generated code changes (part of the generated modules' names).
-GENERATOR_VERSION = 4
+GENERATOR_VERSION = 5
 #: LMS/IMLMS sizes with more adaptive weights than this use the generic kernel.
 LMS_MAX_WEIGHTS = 96
 #: ... or with more stored scalars (``(nf + p) r + n_beta m``) than this.
@@ -191,7 +191,9 @@ def lms_sample(y, u, af, ai, beta, XS, US, mua, mub, ysr, yst, us, output_error,
                 for j in range(m):
                     acc += beta[i, l, j] * US[i, j]
         yp[l] = acc
-        err[l] = y[l] / yst[l] - acc
+        ty = y[l] / yst[l]
+        out[l] = ty  # scratch until the end: the equation-error store reuses it below
+        err[l] = ty - acc
     upd = True
     if guard == GUARD_LISTING:
         upd = XS[ns - 1, 0] != 0.0
@@ -239,8 +241,8 @@ def lms_sample(y, u, af, ai, beta, XS, US, mua, mub, ysr, yst, us, output_error,
             XS[i, l] = XS[i - 1, l]
         if output_error:
             XS[0, l] = yp[l] if yst[l] == ysr[l] else yp[l] * yst[l] / ysr[l]
-        else:
-            XS[0, l] = y[l] / ysr[l]
+        else:  # y / ysr is y / yst when the scales are equal (one division, the same bits)
+            XS[0, l] = out[l] if yst[l] == ysr[l] else y[l] / ysr[l]
     for j in range(m):
         for i in range(nb_ - 1, 0, -1):
             US[i, j] = US[i - 1, j]

@@ -14,6 +14,7 @@ Implements the conventions of chapter II and of the Appendix II listings:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -214,11 +215,40 @@ def positive_int(value, name: str, low: int = 1, high: int | None = None) -> int
     return v
 
 
+def all_finite(a: np.ndarray) -> bool:
+    """Whether every entry of the float64 array ``a`` is finite, in one pass without a
+    temporary array: the sum of squares (``np.dot``) is finite exactly when no entry is inf or
+    NaN and no square overflows; only when it is not finite are the entries tested one by one.
+
+    Parameters
+    ----------
+    a : ndarray of float64
+        Any shape.
+
+    Returns
+    -------
+    bool
+        True when no entry is inf or NaN.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> all_finite(np.array([1.0, 2.0])), all_finite(np.array([1e200, 1.0]))
+    (True, True)
+    >>> all_finite(np.array([[1.0], [np.nan]]))
+    False
+    """
+    f = a.ravel()
+    if math.isfinite(float(np.dot(f, f))):
+        return True
+    return bool(np.isfinite(f).all())  # a square overflowed, or an entry is inf or NaN
+
+
 def _record_matrix(v, name: str, cols: int) -> np.ndarray:
     """A record ``(N, cols)`` (1-d when cols = 1) as a C-contiguous float64 matrix, checked;
     float64 arrays skip the conversions (a record is long: only one pass over it)."""
     if type(v) is np.ndarray and v.dtype is _F64:
-        if not np.isfinite(v).all():
+        if not all_finite(v):
             raise ValueError(f"{name}: entries must be finite (got NaN or inf)")
         a = v
     else:
