@@ -1,10 +1,11 @@
 """Identifier benchmarks: kernels vs numpy, padasip and a C reference; batch; redesign; JIT.
 
-Everything is measured in the same run (best of N, load average reported): the C reference is
-built here with ``gcc -O3 -march=native -ffp-contract=off`` (the kernel's IEEE operations, no
-fused multiply-adds: the kernel's numbers are pinned bit for bit) at fixed sizes into
-benchmarks/build/, with the parameter history (the work of the kernel and of ``LMS.run()``) and
-without it (``-DHIST=0``, the work of ``LMS.run(history="none")``). Printed ratios:
+Everything is measured in the same run (best of N, load average reported): the C reference is built
+here with ``gcc -O3 -march=native`` at fixed sizes into benchmarks/build/, with the parameter
+history (the work of the kernel and of ``LMS.run()``) and without it (``-DHIST=0``, the work of
+``LMS.run(history="none")``); the latter also with ``-ffp-contract=off`` (no fused multiply-adds:
+the kernel's own IEEE operations, whose numbers are pinned bit for bit), shown beside.
+Printed ratios:
 
 * ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
   target <= 1.3;
@@ -65,18 +66,17 @@ def machine() -> dict:
 _BUILT: set = set()
 
 
-def c_reference(n, m, r, N=N_REC, hist=True, fma=False) -> float:
+def c_reference(n, m, r, N=N_REC, hist=True, fma=True) -> float:
     """ns/sample of the C reference; ``hist=False``: the build that records predictions and
-    errors only (the work of ``LMS.run(history="none")``). Built with ``-ffp-contract=off``:
-    the same IEEE operations, in the same order, as the kernel (whose numbers are pinned bit
-    for bit); ``fma=True`` lets gcc contract ``a * b + c`` into fused multiply-adds (other
-    roundings, a shorter dependency chain), shown beside for information."""
+    errors only (the work of ``LMS.run(history="none")``). ``fma=True`` (the reference): gcc's
+    default, which may contract ``a * b + c`` into fused multiply-adds (other roundings);
+    ``fma=False``: ``-ffp-contract=off``, the same IEEE operations as the kernel."""
     BUILD.mkdir(exist_ok=True)
-    tag = f"{'' if hist else '_nohist'}{'_fma' if fma else ''}"
+    tag = f"{'' if hist else '_nohist'}{'' if fma else '_nofma'}"
     exe = BUILD / f"lms_ref_{n}_{m}_{r}{tag}"
     if (n, m, r, hist, fma) not in _BUILT:  # built once per benchmark run, in the same run
-        subprocess.run(["gcc", "-O3", "-march=native",
-                        "-ffp-contract=fast" if fma else "-ffp-contract=off", f"-DNN={n}",
+        flags = [] if fma else ["-ffp-contract=off"]
+        subprocess.run(["gcc", "-O3", "-march=native", *flags, f"-DNN={n}",
                         f"-DMM={m}", f"-DRR={r}", f"-DHIST={int(hist)}",
                         str(HERE / "c_reference" / "lms_ref.c"), "-o", str(exe)], check=True)
         _BUILT.add((n, m, r, hist, fma))
@@ -86,7 +86,7 @@ def c_reference(n, m, r, N=N_REC, hist=True, fma=False) -> float:
 
 def kernel_and_c(n, m, r, rounds=3) -> dict:
     """Kernel, ``run()`` (history "all" and "none") and C reference (with and without the
-    parameter history; without it also with fused multiply-adds) ns/sample, measured in
+    parameter history; without it also with ``-ffp-contract=off``) ns/sample, measured in
     interleaved rounds (best of each), so that the ratios compare the two under the same
     machine state."""
     best: dict = {}
@@ -94,7 +94,7 @@ def kernel_and_c(n, m, r, rounds=3) -> dict:
         got = kernel_ns(n, m, r)
         got["c_ns"] = c_reference(n, m, r)
         got["c_nohist_ns"] = c_reference(n, m, r, hist=False)
-        got["c_nohist_fma_ns"] = c_reference(n, m, r, hist=False, fma=True)
+        got["c_nohist_nofma_ns"] = c_reference(n, m, r, hist=False, fma=False)
         for key, v in got.items():
             best[key] = min(best.get(key, float("inf")), v)
     return best
@@ -289,12 +289,12 @@ def run() -> str:
              f"load {data['machine']['loadavg']}",
              f"LMS ns/sample, record {N_REC} (best of N, kernel and C interleaved in 3 rounds); "
              "kernel: every parameter recorded, as C; run(): a fresh default LMS (divergence "
-             "check on) with history 'all' / 'none'; C -O3 -ffp-contract=off with / without the "
-             "parameter history; C fma: without history, gcc allowed to fuse multiply-adds "
-             "(other roundings), for information",
+             "check on) with history 'all' / 'none'; C -O3 -march=native with / without the "
+             "parameter history; C nofma: without history and -ffp-contract=off (the kernel's "
+             "own IEEE operations)",
              f"{'(n,m,r)':>10} {'kernel':>8} {'run all':>8} {'run none':>9} {'C':>7} "
-             f"{'C nohist':>9} {'C fma':>6} {'k/C':>5} {'all/C':>6} {'none/C-nohist':>14} "
-             f"{'none/fma':>8} {'numpy':>8} "
+             f"{'C nohist':>9} {'C nofma':>8} {'k/C':>5} {'all/C':>6} {'none/C-nohist':>14} "
+             f"{'none/nofma':>10} {'numpy':>8} "
              f"{'padasip':>8} {'pad/k':>6}"]
     for n, m, r in SIZES:
         t = kernel_and_c(n, m, r)
@@ -304,20 +304,21 @@ def run() -> str:
         data["kernels"].append(dict(size=[n, m, r], kernel_ns=tk, run_ns=t["run_all_ns"],
                                     run_none_ns=t["run_none_ns"], c_ns=tc,
                                     c_nohist_ns=t["c_nohist_ns"],
-                                    c_nohist_fma_ns=t["c_nohist_fma_ns"], numpy_ns=tnp,
+                                    c_nohist_nofma_ns=t["c_nohist_nofma_ns"], numpy_ns=tnp,
                                     padasip_ns=tpa,
                                     ratio_c=tk / tc, run_all_over_c=t["run_all_ns"] / tc,
                                     run_none_over_c_nohist=t["run_none_ns"] / t["c_nohist_ns"],
                                     padasip_over_kernel=tpa / tk))
         lines.append(f"{str((n, m, r)):>10} {tk:8.1f} {t['run_all_ns']:8.1f} "
                      f"{t['run_none_ns']:9.1f} {tc:7.1f} {t['c_nohist_ns']:9.1f} "
-                     f"{t['c_nohist_fma_ns']:6.1f} {tk / tc:5.2f} {t['run_all_ns'] / tc:6.2f} "
+                     f"{t['c_nohist_nofma_ns']:8.1f} {tk / tc:5.2f} {t['run_all_ns'] / tc:6.2f} "
                      f"{t['run_none_ns'] / t['c_nohist_ns']:14.2f} "
-                     f"{t['run_none_ns'] / t['c_nohist_fma_ns']:8.2f} {tnp:8.0f} {tpa:8.0f} "
+                     f"{t['run_none_ns'] / t['c_nohist_nofma_ns']:10.2f} {tnp:8.0f} {tpa:8.0f} "
                      f"{tpa / tk:6.0f}")
     worst = max(k["run_none_over_c_nohist"] for k in data["kernels"])
+    worst_nofma = max(t["run_none_ns"] / t["c_nohist_nofma_ns"] for t in data["kernels"])
     lines.append(f"run(history='none') / C without history: worst {worst:.2f} over the sizes "
-                 "(target <= 1.3)")
+                 f"(target <= 1.3); against the -ffp-contract=off build: worst {worst_nofma:.2f}")
     lines.append("LMS.update() per call, ns (the same sample as float64 arrays / Python lists "
                  "/ floats); ratio to arrays (target <= 3)")
     for n, m, r in [(1, 1, 1), (6, 1, 1), (6, 2, 2)]:

@@ -24,8 +24,7 @@ def section(data: dict) -> str:
     L = ["## Performance", "",
          f"Measured by `make bench` on {mc['cpu']} ({mc['cores']} cores, load average "
          f"{mc['loadavg'][0]:.2f}), numpy {mc['numpy']}, numba {mc['numba']}, {mc['time']}.", "",
-         "LMS whole-record kernel, ns per sample (C reference: `gcc -O3 -march=native "
-         "-ffp-contract=off`, the kernel's IEEE operations, fixed "
+         "LMS whole-record kernel, ns per sample (C reference: `gcc -O3 -march=native`, fixed "
          "sizes, same work, built in the same run, with and without the parameter history; "
          "`LMS.run()` on a fresh default filter, divergence check on):", "",
          "| (n, m, r) | equivsys kernel | `LMS.run()` | `run(history=\"none\")` | C reference "

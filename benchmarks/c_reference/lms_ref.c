@@ -3,8 +3,8 @@
  * "consistent" scaling (eqs 2.38/2.40): predict, error, update with the pre-update stores,
  * shift the stores, record alpha, beta, y_pred and error after every sample.
  * Sizes fixed at compile time: -DNN=n -DMM=m -DRR=r.  Prints the best ns/sample of thread CPU
- * time (CLOCK_THREAD_CPUTIME_ID, as time.thread_time on the Python side). Built with
- * -ffp-contract=off by bench_kernels.py: the kernel's IEEE operations, no fused multiply-adds.
+ * time (CLOCK_THREAD_CPUTIME_ID, as time.thread_time on the Python side). bench_kernels.py
+ * also builds it with -ffp-contract=off (no fused multiply-adds: the kernel's IEEE operations).
  * -DHIST=0: record y_pred and error only, not alpha and beta (the work of LMS.run with
  * history="none"; the default HIST=1 is that of history="all").
  */

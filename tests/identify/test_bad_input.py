@@ -117,3 +117,26 @@ def test_inputs_are_not_modified():
 def test_empty_record():
     h = LMS(2).run(np.zeros((0, 1)), np.zeros((0, 1)))
     assert h.alpha.shape == (0, 2) and h.beta.shape == (0, 2, 1, 1)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("make", [lambda: LMS(2), lambda: RLS(2)])
+def test_record_finiteness_is_exact_for_large_values(make, bad):
+    """The record check (one sum of squares, the entries tested one by one only when it is
+    not finite): finite entries whose squares overflow are accepted and give the same numbers
+    as the streaming update; a single NaN or inf among them is refused naming the record."""
+    Y = np.zeros(8)
+    Y[3] = 1e200  # its square overflows: the fast test alone would refuse it
+    U = np.ones(8)
+    f, g = make(), make()
+    with np.errstate(all="ignore"):
+        h = f.run(Y, U)
+        errs = np.array([g.update(Y[k:k + 1], U[k:k + 1])[1] for k in range(8)])
+    assert np.array_equal(h.error, errs, equal_nan=True)
+    Y[5] = bad
+    before = snapshot(f)
+    with pytest.raises(ValueError, match="Y: entries must be finite"):
+        f.run(Y, U)
+    after = snapshot(f)
+    assert before.keys() == after.keys()
+    assert all(np.array_equal(before[k], after[k], equal_nan=True) for k in before)

@@ -239,7 +239,9 @@ def all_finite(a: np.ndarray) -> bool:
     False
     """
     f = a.ravel()
-    if math.isfinite(float(np.dot(f, f))):
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow only sends us below
+        s = float(np.dot(f, f))
+    if math.isfinite(s):
         return True
     return bool(np.isfinite(f).all())  # a square overflowed, or an entry is inf or NaN
 
