@@ -41,14 +41,15 @@ import threading
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple, TypeGuard, TypeVar
 
 import numpy as np
 
 from equivsys._cachedir import kernel_dir, private_dir, safe_file
 
-__all__ = ["CodegenError", "Scalars", "ArrayRef", "Elem", "Expr", "Const", "Fields",
-           "formula", "generate", "generate_body", "load_module", "kernel_dir", "fixed_size",
-           "scratch_fields", "scratch_spec", "state_binding", "signature", "protocol"]
+__all__ = ["CodegenError", "Scalars", "ArrayRef", "Elem", "Expr", "Const", "Fields", "Binding",
+           "formula", "outlined", "generate", "generate_body", "load_module", "kernel_dir",
+           "fixed_size", "scratch_fields", "scratch_spec", "state_binding", "signature", "protocol"]
 
 
 class CodegenError(Exception):
@@ -131,13 +132,18 @@ class Fields:
     root: str | None = None
     locals: tuple = ()
     fresh: tuple = ()
+    value: Any = None
 
+
+#: What a name of a formula may be bound to (the values of ``generate``'s ``bindings``).
+Binding = Scalars | ArrayRef | Elem | Expr | Const | Fields
+_F = TypeVar("_F")
 
 _FIXED: dict[type, tuple] = {}
 _SCRATCH: dict[type, dict] = {}
 
 
-def fixed_size(cls: type, *fields: str) -> None:
+def fixed_size(cls: type[NamedTuple], *fields: str) -> None:
     """Declare fields of the compiled-state class ``cls`` whose size the class fixes.
 
     Generated code binds them to local scalars (read at the top, stored before each return).
@@ -185,7 +191,8 @@ def scratch_spec(cls: type) -> dict | None:
     return _SCRATCH.get(cls)
 
 
-def state_binding(value, root: str, scalars=None, memo: dict | None = None) -> Fields:
+def state_binding(value: Any, root: str, scalars: dict[str, Any] | None = None,
+                  memo: dict[int, Any] | None = None) -> Fields:
     """Bindings for the compiled state ``value`` (a NamedTuple of arrays, nested allowed).
 
     Every array becomes a local unpacked once at the kernel's top (:class:`Fields`); the fields
@@ -245,10 +252,10 @@ def state_binding(value, root: str, scalars=None, memo: dict | None = None) -> F
         else:
             fields[name] = ArrayRef(local, (None,) * np.ndim(v))
         memo[id(v)] = fields[name]
-    return Fields(cls, fields, root, tuple(names), tuple(fresh))
+    return Fields(cls, fields, root, tuple(names), tuple(fresh), value)
 
 
-def signature(*values) -> tuple:
+def signature(*values: Any) -> tuple:
     """What a kernel generated for ``values`` (compiled states) depends on: the NamedTuple
     classes, every array's dimensions, dtype and writability, the shapes of the fields declared
     with :func:`fixed_size`, and which arrays are the same object.
@@ -276,7 +283,7 @@ def signature(*values) -> tuple:
     return tuple(sig(v) for v in values)
 
 
-def formula(fn):
+def formula(fn: _F) -> _F:
     """Mark a (numba-compiled) function as a formula the generator may inline.
 
     Parameters
@@ -289,13 +296,108 @@ def formula(fn):
     callable
         ``fn`` itself.
     """
-    target = getattr(fn, "py_func", fn)
+    target: Any = getattr(fn, "py_func", fn)
     target._equivsys_formula = True
+    return fn
+
+
+def outlined(fn: _F) -> _F:
+    """Mark a formula as one the generator calls instead of inlining.
+
+    A kernel that uses it calls one compiled function, generated from the formula for the
+    argument types and shared by every kernel that calls it: its statements are compiled
+    once, not once per caller. Meant for a rarely taken part of a sample (a decision instant),
+    where a call's cost -- a reference-count pair per array the callee touches -- is paid
+    rarely. A state's fields that the caller holds as local scalars are stored before the call
+    and read back after it.
+
+    Parameters
+    ----------
+    fn : callable
+        A formula (see :func:`formula`).
+
+    Returns
+    -------
+    callable
+        ``fn`` itself.
+    """
+    formula(fn)
+    target: Any = getattr(fn, "py_func", fn)
+    target._equivsys_outline = True
     return fn
 
 
 def _py(fn):
     return getattr(fn, "py_func", fn)
+
+
+_OUTLINED: dict = {}
+
+
+def _outlined_module(py: Callable, params: list, binds: list) -> tuple[str, str]:
+    """The module (name, function name) of the outlined formula ``py`` for these argument
+    bindings, generated (once per process and argument types) and loaded."""
+    key: list = [py.__module__, py.__qualname__]
+    callee: dict = {}
+    for p, b in zip(params, binds, strict=True):
+        if isinstance(b, Fields):
+            if b.value is None:
+                raise CodegenError(f"{py.__name__}: outlined call with a state of unknown "
+                                   f"arrays")
+            key.append(("F", signature(b.value)))
+            callee[p] = state_binding(b.value, p)
+        elif isinstance(b, ArrayRef):
+            key.append(("A", len(b.shape)))
+            callee[p] = ArrayRef(p, b.shape)
+        elif isinstance(b, Expr | Const):
+            key.append(("S",))
+            callee[p] = Expr(p)
+        else:
+            raise CodegenError(f"{py.__name__}: outlined call: unsupported argument {p!r}")
+    k = tuple(key)
+    with _LOCK:
+        hit = _OUTLINED.get(k)
+    if hit is not None:
+        return hit
+    fname = py.__name__.lstrip("_")
+    src = ('"""Generated by equivsys._codegen: the outlined formula '
+           f'{py.__module__}.{py.__qualname__}."""\nimport math\n\nimport numba as nb\n'
+           'import numpy as np\n\n\n' + generate(py, callee, name=fname))
+    mod = load_module(f"outline_{fname}", src)
+    out = (mod.__name__, fname)
+    with _LOCK:
+        _OUTLINED[k] = out
+    return out
+
+
+def _scalars_of(b) -> list:
+    """Every :class:`Scalars` of a binding (nested states included)."""
+    if isinstance(b, Scalars):
+        return [b]
+    if isinstance(b, Fields):
+        return [x for f in b.fields.values() for x in _scalars_of(f)]
+    return []
+
+
+def _scalar_moves(b: Scalars, which: str) -> list[str]:
+    """The statements that store (``which="store"``) or load the locals of ``b``."""
+    tmpl = b.store if which == "store" else b.load
+    if tmpl is None:
+        return []
+    out = []
+    for idx in np.ndindex(*b.shape):
+        flat = int(np.ravel_multi_index(idx, b.shape)) if b.shape else 0
+        text = tmpl.format(idx=", ".join(str(i) for i in idx), flat=flat, pos=b.offset + flat)
+        out.append(f"{text} = {b.local(idx)}" if which == "store" else f"{b.local(idx)} = {text}")
+    return out
+
+
+def _function_def(py: Callable) -> ast.FunctionDef:
+    """The syntax tree of the (plain Python) function ``py``, from its source."""
+    node = ast.parse(textwrap.dedent(inspect.getsource(py))).body[0]
+    if not isinstance(node, ast.FunctionDef):
+        raise CodegenError(f"{py.__name__}: not a plain function")
+    return node
 
 
 def _is_formula(obj) -> bool:
@@ -321,7 +423,7 @@ def _const_node(v) -> ast.expr:
     raise CodegenError(f"cannot emit the constant {v!r}")
 
 
-def _is_const(node) -> bool:
+def _is_const(node: object) -> TypeGuard[ast.Constant]:
     return isinstance(node, ast.Constant)
 
 
@@ -349,6 +451,7 @@ class _Generator:
     def __init__(self):
         self.counter = 0
         self.used_scalars: dict[str, Scalars] = {}
+        self.imports: list[str] = []
 
     # -- expressions ---------------------------------------------------------------------------
     def expr(self, node, sc: _Scope) -> ast.expr:
@@ -767,8 +870,7 @@ class _Generator:
         if call.keywords:
             raise CodegenError(f"{sc.fn.__name__}: keyword arguments in formula calls")
         py = _py(fn)
-        tree = ast.parse(textwrap.dedent(inspect.getsource(py)))
-        fdef = tree.body[0]
+        fdef = _function_def(py)
         params = [a.arg for a in fdef.args.args]
         if len(params) != len(call.args):
             raise CodegenError(f"{sc.fn.__name__}: {py.__name__} takes {len(params)} arguments")
@@ -813,6 +915,9 @@ class _Generator:
                 tmp = f"{p}{sub.tag}a"
                 out.append(ast.Assign([ast.Name(tmp, ast.Store())], e))
                 sub.bind[p] = Expr(tmp)
+        if getattr(py, "_equivsys_outline", False):
+            self._outline_call(py, params, sub, sc, out, target)
+            return True
         was_local = isinstance(target, ast.Name) and target.id in sc.local_names
         if target is None:
             sub.result = ""
@@ -841,11 +946,45 @@ class _Generator:
             sc.consts[target.id] = value
         return True
 
+    def _outline_call(self, py, params, sub, sc, out, target) -> None:
+        """A call of the outlined formula ``py`` (:func:`outlined`) in place of its body."""
+        binds = [sub.bind[p] for p in params]
+        mod, fname = _outlined_module(py, params, binds)
+        alias = f"_o_{fname}_{mod.rsplit('_', 1)[-1]}"
+        line = f"from {mod} import {fname} as {alias}"
+        if line not in self.imports:
+            self.imports.append(line)
+        args, moved = [], []
+        for b in binds:
+            if isinstance(b, Fields):
+                if b.root is None:
+                    raise CodegenError(f"{py.__name__}: outlined call on a state without a "
+                                       f"tuple in the kernel")
+                args.append(b.root)
+                moved.extend(_scalars_of(b))
+            elif isinstance(b, ArrayRef):
+                args.append(b.expr + (f"[{', '.join(b.prefix)}]" if b.prefix else ""))
+            elif isinstance(b, Const):
+                args.append(ast.unparse(_const_node(b.value)))
+            else:
+                args.append(b.expr)
+        for b in moved:
+            self.used_scalars[b.name] = b
+            out.extend(ast.parse(x).body[0] for x in _scalar_moves(b, "store"))
+        call = f"{alias}({', '.join(args)})"
+        if target is None:
+            out.append(ast.parse(call).body[0])
+        elif isinstance(target, ast.Name):
+            out.append(ast.parse(f"{sc.local(target.id)} = {call}").body[0])
+        else:
+            raise CodegenError(f"{sc.fn.__name__}: assign a formula's result to a name")
+        for b in moved:
+            out.extend(ast.parse(x).body[0] for x in _scalar_moves(b, "load"))
+
     # -- a whole kernel ------------------------------------------------------------------------
     def kernel(self, fn, bindings: dict, name: str, decorator: str) -> str:
         py = _py(fn)
-        tree = ast.parse(textwrap.dedent(inspect.getsource(py)))
-        fdef = tree.body[0]
+        fdef = _function_def(py)
         params = [a.arg for a in fdef.args.args]
         sc = _Scope(self, py, bindings, "")
         sc.result = "<top>"
@@ -872,7 +1011,8 @@ class _Generator:
             defaults=[]), body=head + body + ([] if _ends_in_return(body) else store_nodes)
             or [ast.Pass()], decorator_list=[], returns=None)
         ast.fix_missing_locations(fn_node)
-        return f"{decorator}\n{ast.unparse(fn_node)}\n"
+        imports = "".join(line + "\n" for line in self.imports)
+        return f"{imports}{decorator}\n{ast.unparse(fn_node)}\n"
 
     @staticmethod
     def _all_scalars(bindings):
@@ -971,7 +1111,7 @@ def _fold_cmp(op, a, b) -> bool:
     return bool(f(a, b))
 
 
-def generate(fn, bindings: dict, *, name: str = "run",
+def generate(fn: Callable[..., Any], bindings: dict[str, Any], *, name: str = "run",
              decorator: str = "@nb.njit(cache=True, nogil=True)") -> str:
     """Source of a specialized kernel: ``fn``'s statements with the sizes known.
 
@@ -1021,7 +1161,8 @@ def generate(fn, bindings: dict, *, name: str = "run",
     return _Generator().kernel(fn, bindings, name, decorator)
 
 
-def generate_body(fn, bindings: dict, indent: str = "", result: str = "") -> list[str]:
+def generate_body(fn: Callable[..., Any], bindings: dict[str, Any], indent: str = "",
+                  result: str = "") -> list[str]:
     """The unrolled statements of one call of ``fn`` (no loads, no stores, no ``def``).
 
     Parameters
@@ -1042,7 +1183,7 @@ def generate_body(fn, bindings: dict, indent: str = "", result: str = "") -> lis
     """
     g = _Generator()
     py = _py(fn)
-    fdef = ast.parse(textwrap.dedent(inspect.getsource(py))).body[0]
+    fdef = _function_def(py)
     sc = _Scope(g, py, bindings, "")
     sc.result = result
     sc.returned = False
@@ -1054,7 +1195,7 @@ def generate_body(fn, bindings: dict, indent: str = "", result: str = "") -> lis
     return [indent + ln for ln in text.splitlines()]
 
 
-def protocol(resolver: Callable[[type], Callable | None]):
+def protocol(resolver: Callable[[type], Callable | None]) -> Callable[[_F], _F]:
     """Mark a protocol stub: the generator inlines ``resolver(state_class)`` for its calls.
 
     Parameters
@@ -1068,7 +1209,7 @@ def protocol(resolver: Callable[[type], Callable | None]):
         The decorator.
     """
 
-    def deco(fn):
+    def deco(fn: _F) -> _F:
         _py(fn)._equivsys_protocol = resolver
         return fn
 
