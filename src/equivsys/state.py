@@ -42,6 +42,7 @@ import hashlib
 import json
 import math
 import os
+import stat
 import zipfile
 import zlib
 from collections.abc import Callable, Sequence
@@ -727,11 +728,14 @@ def load_state(path: str | os.PathLike[str], kind: str | None = None) -> Any:
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
+        st = path.stat()
     except FileNotFoundError:
         raise StateFileError(f"{path}: no such state file") from None
     except OSError as exc:
         raise StateFileError(f"{path}: cannot read ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):  # a FIFO would block the reader for ever
+        raise StateFileError(f"{path}: not a regular file")
+    size = st.st_size
     if size > MAX_FILE_BYTES:
         raise StateFileError(f"{path}: {size} bytes is too large for a state file")
     try:

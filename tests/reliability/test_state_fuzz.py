@@ -56,10 +56,10 @@ def saved(tmp_path_factory):
                                  333)}
 
 
-def _resume_cli(folder):
+def _resume_cli(folder, timeout=600):
     """`equivsys run --resume folder` in a subprocess: (returncode, stderr)."""
     p = subprocess.run([sys.executable, "-m", "equivsys", "run", "--resume", str(folder), "-q"],
-                       capture_output=True, text=True, env=_env(), timeout=600)
+                       capture_output=True, text=True, env=_env(), timeout=timeout)
     return p.returncode, p.stderr
 
 
@@ -164,6 +164,30 @@ def test_edited_sample_counter_is_refused(tmp_path, saved, capsys, k):
     assert main(["run", "--resume", str(folder), "-q"]) == 2
     _assert_refused(2, capsys.readouterr().err, "k")
     assert not (folder / "timeseries.csv").exists()
+
+
+@pytest.mark.parametrize("what", ["fifo", "directory", "device"])
+def test_a_checkpoint_that_is_not_a_regular_file_is_refused_not_waited_on(tmp_path, what):
+    """Attack: a FIFO named checkpoint.state made `run --resume` wait for ever (the state
+    reader opened it, blocking for a writer); a folder or a device in its place must be one
+    line as well."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    ck = folder / CHECKPOINT
+    if what == "fifo":
+        os.mkfifo(ck)
+    elif what == "directory":
+        ck.mkdir()
+    else:
+        ck.symlink_to("/dev/zero")
+    rc, err = _resume_cli(folder, timeout=60)
+    _assert_refused(rc, err, "checkpoint.state")
+    # the library's reader itself, in a subprocess so that a blocked open fails the test
+    code = ("import sys; from equivsys.state import StateFileError, load_state\n"
+            "try:\n    load_state(sys.argv[1])\nexcept StateFileError as e:\n    print(e)\n")
+    p = subprocess.run([sys.executable, "-c", code, str(ck)], capture_output=True, text=True,
+                       env=_env(), timeout=60)
+    assert p.returncode == 0 and p.stdout.strip().endswith(": not a regular file"), p
 
 
 def test_distinct_paths_never_collide(tmp_path):
