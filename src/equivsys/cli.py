@@ -344,11 +344,13 @@ def _run_files(out: Path) -> list[str]:
 
 def _leftovers(out: Path) -> list[Path]:
     """Temporary files and staging folders that a killed equivsys left in ``out``."""
+    from equivsys.io import STAGING_PREFIX, is_leftover
+
     found = []
     for p in out.iterdir() if out.is_dir() else ():
-        if p.name.startswith(".staging-") and p.is_dir():
-            found.append(p)
-        elif p.name.startswith(".") and p.name.endswith(".tmp") and p.is_file():
+        if not is_leftover(p.name) or p.is_symlink():
+            continue
+        if p.is_dir() if p.name.startswith(STAGING_PREFIX) else p.is_file():
             found.append(p)
     return found
 

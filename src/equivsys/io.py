@@ -12,17 +12,44 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import secrets
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
 __all__ = ["atomic_write", "atomic_write_text", "atomic_write_bytes", "atomic_write_json",
-           "strict_json", "TEMP_PREFIX"]
+           "strict_json", "TEMP_PREFIX", "STAGING_PREFIX", "is_leftover"]
 
 #: Temporary files are named ``.NAME.<random>.tmp`` (a leftover of a killed process is
 #: recognized by this shape).
 TEMP_PREFIX = "."
+#: Prefix of the staging folder a run's files are written into (``tempfile.mkdtemp``).
+STAGING_PREFIX = ".staging-"
+_TEMP_NAME = re.compile(r"\..+\.[0-9a-f]{12}\.tmp")  # as _temp_file names them
+_STAGING_NAME = re.compile(re.escape(STAGING_PREFIX) + r"[a-z0-9_]{8}")  # mkdtemp's names
+
+
+def is_leftover(name: str) -> bool:
+    """Whether ``name`` has the shape of a temporary file or staging folder of equivsys (what a
+    killed process leaves behind), and no other: a user's ``.notes.tmp`` is not one.
+
+    Parameters
+    ----------
+    name : str
+        A file or folder name (no path).
+
+    Returns
+    -------
+    bool
+        True for ``.NAME.<12 hex digits>.tmp`` and ``.staging-<8 characters>``.
+
+    Examples
+    --------
+    >>> is_leftover(".summary.json.0123456789ab.tmp"), is_leftover(".notes.tmp")
+    (True, False)
+    """
+    return bool(_TEMP_NAME.fullmatch(name) or _STAGING_NAME.fullmatch(name))
 
 
 def _temp_file(path: Path) -> tuple[int, Path]:

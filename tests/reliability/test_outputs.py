@@ -51,11 +51,17 @@ def test_overwrite_removes_the_old_runs_files_and_only_those(tmp_path):
     (out / "notes.txt").write_text("mine")  # not a file of the run
     old = set(json.loads((out / "summary.json").read_text())["files"])
     assert "parameters.png" in old
-    (out / ".timeseries.csv.abc.tmp").write_text("left by a killed run")
+    (out / ".timeseries.csv.0123456789ab.tmp").write_text("left by a killed run")
+    (out / ".staging-ab12_xyz").mkdir()  # a killed run's staging folder
+    # the user's own files, dot-named like a temporary file but not one of equivsys's
+    mine = {"notes.txt", ".notes.tmp", ".staging-mine", ".draft.summary.json.tmp"}
+    for name in mine - {".staging-mine"}:
+        (out / name).write_text("mine")
+    (out / ".staging-mine").mkdir()
     assert main(["run", "helicopter-failure-fixed", "--out", str(out), "--overwrite",
                  "-q"]) == 0
     new = set(json.loads((out / "summary.json").read_text())["files"])
-    assert {p.name for p in out.iterdir()} == new | {"notes.txt"}
+    assert {p.name for p in out.iterdir()} == new | mine
     assert "parameters.png" not in new and (out / "notes.txt").read_text() == "mine"
 
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from equivsys.io import atomic_write, atomic_write_json, atomic_write_text
+from equivsys.io import STAGING_PREFIX, atomic_write, atomic_write_json, atomic_write_text
 from equivsys.report.units import PURE, label, time_unit
 
 __all__ = ["write_run", "versions", "parameter_names"]
@@ -142,7 +142,7 @@ def write_run(result: Any, out: str | os.PathLike[str], figures: bool = True) ->
     folder.mkdir(parents=True, exist_ok=True)
     # every file is written into a staging folder first and moved in at the end (summary.json
     # last), so an interrupted run leaves the folder as it was: no half-written outputs
-    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
+    stage = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=folder))
     try:
         _write_all(result, stage, figures)
         names = sorted(p.name for p in stage.iterdir() if p.name != "summary.json")
