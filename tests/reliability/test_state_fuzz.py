@@ -216,6 +216,17 @@ def test_checkpoint_of_another_scenario_is_refused(tmp_path, saved):
         load_checkpoint(_tampered(tmp_path, saved["lms"], edit))
 
 
+@pytest.mark.parametrize("name", ["../../x", "/tmp/abs", ".."])
+def test_checkpoint_scenario_named_as_a_path_is_refused(tmp_path, saved, name):
+    """Attack: the scenario inside a checkpoint is checked as a scenario file is -- its name
+    cannot be a path (it names the results folder of a rerun)."""
+    def edit(h):
+        h["body"]["scenario"]["name"] = name
+
+    rc, err = _resume_cli(_tampered(tmp_path, saved["lms"], edit))
+    _assert_refused(rc, err, "checkpoint.state", "name")
+
+
 def test_fuzzed_state_files_load_or_refuse_and_never_crash():
     """Hypothesis (derandomized) mutates saved checkpoints and identifier states: byte flips,
     truncation, another run's or another kind's file, an older format, a compressed entry,
