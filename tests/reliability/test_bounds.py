@@ -109,6 +109,10 @@ PLANT_CASES = [
     ("first-order-demo", ("identifier", "n"), 2,
      "identifier.n: 2 differs from the plant's order (1)"),
     ("first-order-demo", ("sampling", "rate_hz"), 1e-9, "sampling: rate_hz * duration_s"),
+    # the nominal model of a [model] scenario has the plant's ranges
+    ("oscillator-gain-loss", ("model", "modes", 0, "b"), 1e308, "model.modes[0].b: expected"),
+    ("oscillator-gain-loss", ("model", "A"), [[1e300, 1.0], [-4.0, -0.08]],
+     "model.A[0][0]: expected a magnitude <= 1e+06"),
 ]
 
 
@@ -124,6 +128,9 @@ def test_plant_keys_have_physical_ranges(name, path, value, message):
     node[path[-1]] = value
     if path == ("faults", 0, "u_min"):
         node["u_max"] = -1.0
+    if path == ("model", "A"):  # the model as matrices instead of modes
+        node.pop("modes")
+        node.update(B=[[0.0], [4.0]], H=[[1.0, 0.0]])
     if path == ("identifier", "n"):
         d["identifier"].pop("alpha0")
         d["identifier"].pop("beta0")

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import os
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,7 @@ from numpy.typing import ArrayLike
 
 from equivsys.controller import step as _k
 from equivsys.controller.consistency import check_parts
+from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
 from equivsys.design import Compensator
@@ -235,6 +236,58 @@ class AdaptiveController:
         self._trace_blocks: deque = deque()
         self._trace_pending = 0
         self._sync()
+
+    @classmethod
+    def for_model(cls, model: Any, dt: float, *, y_amp: float,
+                  known_modes: Sequence[int] | None = None, identifier: str | None = None,
+                  u_limit: float | None = None, y_limit: float | None = None,
+                  mu: float | None = None, supervisor: dict[str, Any] | None = None,
+                  design: dict[str, Any] | None = None,
+                  probe: dict[str, Any] | None = None) -> AdaptiveController:
+        """A ready controller for a nominal model of one's own plant (no scenario file).
+
+        Every setting is derived by the rules of :mod:`equivsys.controller.for_model`, whose
+        :func:`~equivsys.controller.for_model.plan_for_model` (same arguments) shows them
+        without building; its docstring details each argument.
+
+        Parameters
+        ----------
+        model : StateSpace, ArmaModel, or a python-control or scipy.signal system
+            Nominal model, strictly proper; continuous (zero-order hold at ``dt``) or discrete
+            at ``dt``.
+        dt : float
+            Sample period, s.
+        y_amp : float
+            Command amplitude, output units.
+        known_modes : sequence of int, optional
+            1-based modes (:func:`~equivsys.controller.nominal.nominal_modes`) held fixed;
+            default all.
+        identifier : {"lms", "imlms"}, optional
+            Gamma update (section VI-A) or modes added (section VI-B).
+        u_limit, y_limit : float, optional
+            Control and output limits (default :mod:`equivsys.controller.limits`).
+        mu : float, optional
+            LMS step size in YNORM/UNORM units.
+        supervisor, design, probe : dict, optional
+            Settings replacing the derived ones; a known probe input.
+
+        Returns
+        -------
+        AdaptiveController
+            ``step(y, y_com)``: shapes (r,), (r,) to ``u`` of shape (m,).
+
+        Examples
+        --------
+        >>> import control
+        >>> ctl = AdaptiveController.for_model(control.tf([4.0], [1.0, 0.08, 4.0]), 0.05,
+        ...                                    y_amp=1.0)
+        >>> ctl.update_kind, ctl.cfg.logic, ctl.cfg.protect
+        ('gamma', 'restructure', True)
+        """
+        plan = plan_for_model(model, dt, y_amp=y_amp, known_modes=known_modes,
+                              identifier=identifier, u_limit=u_limit, y_limit=y_limit, mu=mu,
+                              supervisor=supervisor, design=design, probe=probe)
+        return cls(**plan.arguments())
 
     # -- the compiled state --------------------------------------------------------------------
     def _sync(self) -> None:

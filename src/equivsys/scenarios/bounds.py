@@ -78,11 +78,10 @@ def estimate_run(scenario: Scenario) -> RunEstimate:
     >>> e.samples, e.memory_bytes < 1024 ** 3, e.output_bytes < 10 * 1024 ** 2
     (4000, True, True)
     """
-    from equivsys.scenarios.build import continuous_plant
+    from equivsys.scenarios.build import continuous_plant, run_length
     from equivsys.sim.signals import sample_times
 
-    t = sample_times(option(scenario, "sampling", "rate_hz"),
-                     option(scenario, "sampling", "duration_s"))
+    t = sample_times(option(scenario, "sampling", "rate_hz"), run_length(scenario))
     n_samples = int(t.size)
     ss = continuous_plant(scenario)
     r, m, n = ss.r, ss.m, ss.n

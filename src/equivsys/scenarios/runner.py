@@ -406,13 +406,13 @@ def _check_matches(scenario: Scenario, seed: int, sim) -> None:
         build_plant_and_sensor,
         build_simulation,
         continuous_plant,
+        run_length,
         sample_period,
     )
     from equivsys.sim.signals import sample_times
     from equivsys.state import StateFileError, dump
 
-    t = sample_times(option(scenario, "sampling", "rate_hz"),
-                     option(scenario, "sampling", "duration_s"))
+    t = sample_times(option(scenario, "sampling", "rate_hz"), run_length(scenario))
     ss = continuous_plant(scenario)
     p = sim.plant
     n_run = sim.N if not sim.ended_early else None
@@ -445,7 +445,7 @@ def _check_matches(scenario: Scenario, seed: int, sim) -> None:
                 raise StateFileError(f"checkpoint.sim.sensor.{key}: not the scenario's")
     # the controller's configuration (what the scenario fixes; not what it adapts)
     ctl = sim.controller
-    if "supervisor" in scenario.data:
+    if {"supervisor", "model"} & set(scenario.data):
         if not hasattr(ctl, "compensator"):
             raise StateFileError("checkpoint.sim.controller: the scenario runs an adaptive "
                                  "controller")
@@ -528,9 +528,9 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     seed = int(option(scenario, "seed") if seed is None else seed)
-    if "probe" in scenario.data and "supervisor" not in scenario.data:
+    if "probe" in scenario.data and not ({"supervisor", "model"} & set(scenario.data)):
         raise ScenarioError(f"{scenario.source}: probe: only an adaptive controller "
-                            f"([supervisor]) adds a probe input")
+                            f"([supervisor] or [model]) adds a probe input")
     from equivsys.scenarios.bounds import check_limits
 
     check_limits(scenario, max_memory, max_output)
@@ -539,6 +539,7 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
         build_input,
         build_simulation,
         continuous_plant,
+        run_length,
         sample_period,
     )
 
@@ -548,8 +549,7 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
                                stop_at)
     rng = np.random.default_rng(seed)
     dt = sample_period(scenario)
-    t = sample_times(option(scenario, "sampling", "rate_hz"),
-                     option(scenario, "sampling", "duration_s"))
+    t = sample_times(option(scenario, "sampling", "rate_hz"), run_length(scenario))
     u, w = build_input(scenario, t, rng)
     Y, _ = simulate_open_loop(continuous_plant(scenario), dt, u, w,
                               option(scenario, "plant", "x0"))
