@@ -350,6 +350,7 @@ def _io_sizes(sys: dict) -> tuple[int, int] | None:
 
 
 def _cross_checks(d: dict, src: str) -> None:
+    _check_name(d["name"], src)
     plant = d.get("plant", {})
     n = _check_system(plant, "plant", src) if "plant" in d else 0
     for tname, spec in SCHEMA.items():  # keys required unless another table is there
