@@ -81,14 +81,10 @@ def test_rejected_regulator_redesign_leaves_the_controller_unchanged(monkeypatch
     assert ctl.changes == 0
 
 
-def test_diverging_scenario_run_ends_early():
+def _diverging_lms3():
     """spacecraft-lms-3 with the LMS started at the IMLMS's prior and mu_alpha 1e-6, mu_beta
-    1e-2 (research/calibrate_lms_columns.py item 7): the designed loop diverges to overflow;
-    the run ends early with a loss-of-control event rather than raising."""
-    import warnings
-
+    1e-2 (research/calibrate_lms_columns.py item 7): a whole-model update that diverges."""
     from equivsys.models import combine_denominators
-    from equivsys.scenarios import run_scenario
     from equivsys.scenarios.build import initial_model
     from equivsys.supervise.assembly import known_numerator, prior_numerator
 
@@ -99,11 +95,43 @@ def test_diverging_scenario_run_ends_early():
                            beta0=prior_numerator(known_numerator(rigid), inc).tolist(),
                            mu_alpha=1e-6, mu_beta=1e-2)
     d["sampling"]["duration_s"] = 400.0
+    return d
+
+
+def test_diverging_scenario_run_ends_early():
+    """The loss-of-control path (section V-E.3): with the install checks off, the designed
+    loop diverges to overflow; the run ends early with a loss-of-control event rather than
+    raising."""
+    import warnings
+
+    from equivsys.scenarios import run_scenario
+    from equivsys.supervise.config import INSTALL_CHECKS_OFF
+
+    d = _diverging_lms3()
+    d["supervisor"].update(INSTALL_CHECKS_OFF)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_scenario(validate(d, "diverging"))
     assert r.metrics["ended_early_at_s"] is not None
     assert r.events[-1]["kind"] == "loss-of-control"
+
+
+def test_diverging_update_is_refused_or_undone_by_default():
+    """The same whole-model updates with the install checks on (section V-E.3 extended): each
+    is refused before the install (its compensator loses the known rigid body) or undone on
+    probation; the run finishes with the output bounded."""
+    import warnings
+
+    from equivsys.scenarios import run_scenario
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_scenario(validate(_diverging_lms3(), "diverging"))
+    kinds = [e["kind"] for e in r.events]
+    assert r.metrics["ended_early_at_s"] is None
+    assert "loss-of-control" not in kinds
+    assert "rejected" in kinds or "fallback" in kinds
+    assert float(np.max(np.abs(r.y))) < 4 * 0.5
 
 
 def test_huge_identifier_parameters_reinitialize_not_install():

@@ -1,6 +1,17 @@
-"""The fault matrix (issue 9 item 2): every adaptive built-in scenario x every fault, with the
-protective rules on, over a short horizon. `FAULTS` is the table docs/faults.md is generated
-from (`python -m tests.faults.matrix > docs/faults.md`)."""
+"""The fault matrix: every adaptive built-in scenario x every fault, with the protective rules
+on, over a short horizon; and the noise sweep: every adaptive built-in scenario x white sensor
+noise at three levels x five seeds, over the whole scenario, protective rules as the scenario
+sets them. `FAULTS`, `OUTCOMES`, `NOISE_SIGMA_C` and `ABLATION` are what docs/faults.md is
+generated from (`python -m tests.faults.matrix > docs/faults.md`); `NOISE_SIGMA_C` and
+`ABLATION` are measured by `python research/noise_sweep.py`."""
+
+import copy
+
+import numpy as np
+
+from equivsys.scenarios import load_scenario, validate
+from equivsys.scenarios.build import build_simulation
+from equivsys.scenarios.closed_loop import finish_closed_loop
 
 SCENARIOS = ["helicopter-failure", "helicopter-failure-batch-ls", "spacecraft-model-building",
              "spacecraft-mimo", "spacecraft-lms-2", "spacecraft-lms-3",
@@ -32,7 +43,7 @@ FAULTS = {
         {"sensor_faults": [{"kind": "bias", "t0": T0, "value": 0.05}]},
         set(),
         "a .05 bias from 40 s offsets the loop (the scheme does not model bias, VI-C); the run "
-        "goes on (the MIMO spacecraft, whose identification it upsets, is lost)."),
+        "goes on (the identification it upsets fails the install checks and is refused)."),
     "actuator saturation": (
         {"faults": [{"t": T0, "u_min": -0.2, "u_max": 0.2}]},
         {"protect"},
@@ -50,7 +61,7 @@ FAULTS = {
         set(),
         "the control influence drops 30 % at 40 s (for the helicopter, after its halving at "
         "25 s: .35 of nominal, past the thesis's stability limit, so control is lost); the "
-        "other loops stay closed."),
+        "other loops stay closed (an update identified across the jump is refused or undone)."),
     "scaling off by 1e3": (
         {"faults": [{"t": T0, "B_scale": 1000.0}]},
         {"protect", "loss-of-control"},
@@ -61,7 +72,9 @@ FAULTS = {
 
 
 #: Outcome of every cell, measured and pinned ("finished" or "loss of control": the run ended
-#: cleanly with a loss-of-control event). Regenerate deliberately when behaviour changes.
+#: cleanly with a loss-of-control event). Regenerate deliberately when behaviour changes. (The
+#: install checks turned five losses into finished runs: spacecraft-model-building / dropout,
+#: spacecraft-mimo and spacecraft-lms-2 / bias step, spacecraft-lms-2 and -3 / parameter jump.)
 OUTCOMES = {
     ('helicopter-failure', 'sensor dropout'): 'finished',
     ('helicopter-failure', 'stuck sensor'): 'finished',
@@ -79,7 +92,7 @@ OUTCOMES = {
     ('helicopter-failure-batch-ls', 'actuator sign flip'): 'loss of control',
     ('helicopter-failure-batch-ls', 'plant parameter jump'): 'loss of control',
     ('helicopter-failure-batch-ls', 'scaling off by 1e3'): 'loss of control',
-    ('spacecraft-model-building', 'sensor dropout'): 'loss of control',
+    ('spacecraft-model-building', 'sensor dropout'): 'finished',
     ('spacecraft-model-building', 'stuck sensor'): 'loss of control',
     ('spacecraft-model-building', 'spike 1e6'): 'finished',
     ('spacecraft-model-building', 'sensor bias step'): 'finished',
@@ -90,7 +103,7 @@ OUTCOMES = {
     ('spacecraft-mimo', 'sensor dropout'): 'finished',
     ('spacecraft-mimo', 'stuck sensor'): 'loss of control',
     ('spacecraft-mimo', 'spike 1e6'): 'finished',
-    ('spacecraft-mimo', 'sensor bias step'): 'loss of control',
+    ('spacecraft-mimo', 'sensor bias step'): 'finished',
     ('spacecraft-mimo', 'actuator saturation'): 'finished',
     ('spacecraft-mimo', 'actuator sign flip'): 'loss of control',
     ('spacecraft-mimo', 'plant parameter jump'): 'finished',
@@ -98,10 +111,10 @@ OUTCOMES = {
     ('spacecraft-lms-2', 'sensor dropout'): 'finished',
     ('spacecraft-lms-2', 'stuck sensor'): 'loss of control',
     ('spacecraft-lms-2', 'spike 1e6'): 'finished',
-    ('spacecraft-lms-2', 'sensor bias step'): 'loss of control',
+    ('spacecraft-lms-2', 'sensor bias step'): 'finished',
     ('spacecraft-lms-2', 'actuator saturation'): 'finished',
     ('spacecraft-lms-2', 'actuator sign flip'): 'loss of control',
-    ('spacecraft-lms-2', 'plant parameter jump'): 'loss of control',
+    ('spacecraft-lms-2', 'plant parameter jump'): 'finished',
     ('spacecraft-lms-2', 'scaling off by 1e3'): 'loss of control',
     ('spacecraft-lms-3', 'sensor dropout'): 'finished',
     ('spacecraft-lms-3', 'stuck sensor'): 'loss of control',
@@ -109,7 +122,7 @@ OUTCOMES = {
     ('spacecraft-lms-3', 'sensor bias step'): 'finished',
     ('spacecraft-lms-3', 'actuator saturation'): 'finished',
     ('spacecraft-lms-3', 'actuator sign flip'): 'loss of control',
-    ('spacecraft-lms-3', 'plant parameter jump'): 'loss of control',
+    ('spacecraft-lms-3', 'plant parameter jump'): 'finished',
     ('spacecraft-lms-3', 'scaling off by 1e3'): 'loss of control',
     ('dutch-roll-oscillation-added', 'sensor dropout'): 'finished',
     ('dutch-roll-oscillation-added', 'stuck sensor'): 'finished',
@@ -128,6 +141,224 @@ OUTCOMES = {
     ('dutch-roll-oscillation-classified', 'plant parameter jump'): 'finished',
     ('dutch-roll-oscillation-classified', 'scaling off by 1e3'): 'loss of control',
 }
+
+
+# -- the noise sweep ----------------------------------------------------------------------------
+#: White sensor noise of each sweep cell, as a fraction of the scenario's command amplitude
+#: y_amp (0.04 %, 0.4 %, 4 %), and the seeds of each.
+NOISE_FRACTIONS = (0.0004, 0.004, 0.04)
+NOISE_SEEDS = (1, 2, 3, 4, 5)
+
+#: Cells pinned as diverged, with the reason (every other cell must not diverge).
+NOISE_DIVERGED = {
+    ("spacecraft-mimo", f): (
+        "the scenario's initial compensator (designed on the exact rigid body) is unstable on "
+        "the true plant (loop radius 1.0021 per sample): without adaptation |y| passes "
+        "y_limit near 110 s. Under noise the IMLMS's flexible modes are equation-error biased "
+        "(1.04 rad/s noise-free, 2.1-2.2 at 0.04 %, 18-19 at 0.4 %, 44-46 at 4 %) and fail the "
+        "output-error validation; the rigid-body loop is kept and drifts out slowly")
+    for f in NOISE_FRACTIONS}
+
+
+#: sigma_c of every cell with the defaults (research/noise_sweep.py pins it).
+# NOISE_SIGMA_C:begin
+NOISE_SIGMA_C = {
+    ('helicopter-failure', 0.0004, 1): 0.12716227856732235,
+    ('helicopter-failure', 0.0004, 2): 0.12716656728518558,
+    ('helicopter-failure', 0.0004, 3): 0.12714876367034073,
+    ('helicopter-failure', 0.0004, 4): 0.12715581545900304,
+    ('helicopter-failure', 0.0004, 5): 0.12716189098361572,
+    ('helicopter-failure', 0.004, 1): 0.12678806420598643,
+    ('helicopter-failure', 0.004, 2): 0.12673569470104798,
+    ('helicopter-failure', 0.004, 3): 0.1265521439522854,
+    ('helicopter-failure', 0.004, 4): 0.12667312732332964,
+    ('helicopter-failure', 0.004, 5): 0.12666169829316887,
+    ('helicopter-failure', 0.04, 1): 0.18959301967167644,
+    ('helicopter-failure', 0.04, 2): 0.18822775021917262,
+    ('helicopter-failure', 0.04, 3): 0.1870225165874714,
+    ('helicopter-failure', 0.04, 4): 0.18679798838391068,
+    ('helicopter-failure', 0.04, 5): 0.18728454915733553,
+    ('helicopter-failure-batch-ls', 0.0004, 1): 0.1246767630454592,
+    ('helicopter-failure-batch-ls', 0.0004, 2): 0.12461461550227611,
+    ('helicopter-failure-batch-ls', 0.0004, 3): 0.12464629463466295,
+    ('helicopter-failure-batch-ls', 0.0004, 4): 0.12467647236444816,
+    ('helicopter-failure-batch-ls', 0.0004, 5): 0.12461022057932813,
+    ('helicopter-failure-batch-ls', 0.004, 1): 0.12544473497443648,
+    ('helicopter-failure-batch-ls', 0.004, 2): 0.12471603929714213,
+    ('helicopter-failure-batch-ls', 0.004, 3): 0.12514149038149575,
+    ('helicopter-failure-batch-ls', 0.004, 4): 0.12547667183172115,
+    ('helicopter-failure-batch-ls', 0.004, 5): 0.12471035958886612,
+    ('helicopter-failure-batch-ls', 0.04, 1): 0.18959301967167644,
+    ('helicopter-failure-batch-ls', 0.04, 2): 0.18822775021917262,
+    ('helicopter-failure-batch-ls', 0.04, 3): 0.1870225165874714,
+    ('helicopter-failure-batch-ls', 0.04, 4): 0.18679798838391068,
+    ('helicopter-failure-batch-ls', 0.04, 5): 0.18728454915733553,
+    ('spacecraft-model-building', 0.0004, 1): 0.18004147864001074,
+    ('spacecraft-model-building', 0.0004, 2): 0.18072360744100296,
+    ('spacecraft-model-building', 0.0004, 3): 0.18063763239370886,
+    ('spacecraft-model-building', 0.0004, 4): 0.179256628061048,
+    ('spacecraft-model-building', 0.0004, 5): 0.18065579364124543,
+    ('spacecraft-model-building', 0.004, 1): 0.17833032836895393,
+    ('spacecraft-model-building', 0.004, 2): 0.17827969577807404,
+    ('spacecraft-model-building', 0.004, 3): 0.17835737656933717,
+    ('spacecraft-model-building', 0.004, 4): 0.17822807921887385,
+    ('spacecraft-model-building', 0.004, 5): 0.1784219492256557,
+    ('spacecraft-model-building', 0.04, 1): 0.18047157653691367,
+    ('spacecraft-model-building', 0.04, 2): 0.17938238874511944,
+    ('spacecraft-model-building', 0.04, 3): 0.18004275631182973,
+    ('spacecraft-model-building', 0.04, 4): 0.17939900853836158,
+    ('spacecraft-model-building', 0.04, 5): 0.18066955596711862,
+    ('spacecraft-mimo', 0.0004, 1): 1.4287085026837405,
+    ('spacecraft-mimo', 0.0004, 2): 1.424885368269497,
+    ('spacecraft-mimo', 0.0004, 3): 1.427760477430763,
+    ('spacecraft-mimo', 0.0004, 4): 1.4301132992137122,
+    ('spacecraft-mimo', 0.0004, 5): 1.4300722799965895,
+    ('spacecraft-mimo', 0.004, 1): 1.420380513591905,
+    ('spacecraft-mimo', 0.004, 2): 1.3825579838527589,
+    ('spacecraft-mimo', 0.004, 3): 1.4110264169244733,
+    ('spacecraft-mimo', 0.004, 4): 1.4348214134523982,
+    ('spacecraft-mimo', 0.004, 5): 1.434122004919642,
+    ('spacecraft-mimo', 0.04, 1): 1.3399872979972474,
+    ('spacecraft-mimo', 0.04, 2): 1.0216037278274668,
+    ('spacecraft-mimo', 0.04, 3): 1.2610284421855793,
+    ('spacecraft-mimo', 0.04, 4): 1.5215085848086014,
+    ('spacecraft-mimo', 0.04, 5): 1.4871412043983157,
+    ('spacecraft-lms-2', 0.0004, 1): 0.21471937555658346,
+    ('spacecraft-lms-2', 0.0004, 2): 0.21833675582914927,
+    ('spacecraft-lms-2', 0.0004, 3): 0.21705030489700466,
+    ('spacecraft-lms-2', 0.0004, 4): 0.21801382507520525,
+    ('spacecraft-lms-2', 0.0004, 5): 0.21925247065931447,
+    ('spacecraft-lms-2', 0.004, 1): 0.214503520348576,
+    ('spacecraft-lms-2', 0.004, 2): 0.2204358423537456,
+    ('spacecraft-lms-2', 0.004, 3): 0.2320364397082043,
+    ('spacecraft-lms-2', 0.004, 4): 0.17978757302030188,
+    ('spacecraft-lms-2', 0.004, 5): 0.24949527586360878,
+    ('spacecraft-lms-2', 0.04, 1): 0.18117265552321132,
+    ('spacecraft-lms-2', 0.04, 2): 0.18176966901780103,
+    ('spacecraft-lms-2', 0.04, 3): 0.1816648506954418,
+    ('spacecraft-lms-2', 0.04, 4): 0.1806765095942948,
+    ('spacecraft-lms-2', 0.04, 5): 0.1822525668604423,
+    ('spacecraft-lms-3', 0.0004, 1): 0.3028795726857804,
+    ('spacecraft-lms-3', 0.0004, 2): 0.30271744245459614,
+    ('spacecraft-lms-3', 0.0004, 3): 0.3039718424935025,
+    ('spacecraft-lms-3', 0.0004, 4): 0.30285810120222567,
+    ('spacecraft-lms-3', 0.0004, 5): 0.30199917944746035,
+    ('spacecraft-lms-3', 0.004, 1): 0.2987015838768842,
+    ('spacecraft-lms-3', 0.004, 2): 0.2967869067736417,
+    ('spacecraft-lms-3', 0.004, 3): 0.3091144866423499,
+    ('spacecraft-lms-3', 0.004, 4): 0.2981887773789364,
+    ('spacecraft-lms-3', 0.004, 5): 0.29090942679906445,
+    ('spacecraft-lms-3', 0.04, 1): 0.29701222147000694,
+    ('spacecraft-lms-3', 0.04, 2): 0.3116742970265077,
+    ('spacecraft-lms-3', 0.04, 3): 0.31584748490185005,
+    ('spacecraft-lms-3', 0.04, 4): 0.2911601830977725,
+    ('spacecraft-lms-3', 0.04, 5): 0.2905080972583029,
+    ('dutch-roll-oscillation-added', 0.0004, 1): 0.12726964164003884,
+    ('dutch-roll-oscillation-added', 0.0004, 2): 0.12726629996686564,
+    ('dutch-roll-oscillation-added', 0.0004, 3): 0.12726034633533076,
+    ('dutch-roll-oscillation-added', 0.0004, 4): 0.1272701326157519,
+    ('dutch-roll-oscillation-added', 0.0004, 5): 0.12726587911782666,
+    ('dutch-roll-oscillation-added', 0.004, 1): 0.12740908035124904,
+    ('dutch-roll-oscillation-added', 0.004, 2): 0.12737874102464108,
+    ('dutch-roll-oscillation-added', 0.004, 3): 0.127316883034971,
+    ('dutch-roll-oscillation-added', 0.004, 4): 0.12741378516963742,
+    ('dutch-roll-oscillation-added', 0.004, 5): 0.12736757565884754,
+    ('dutch-roll-oscillation-added', 0.04, 1): 0.13567895597315138,
+    ('dutch-roll-oscillation-added', 0.04, 2): 0.1356799359504564,
+    ('dutch-roll-oscillation-added', 0.04, 3): 0.13487534009736737,
+    ('dutch-roll-oscillation-added', 0.04, 4): 0.13570440202950648,
+    ('dutch-roll-oscillation-added', 0.04, 5): 0.13491956012134837,
+    ('dutch-roll-oscillation-classified', 0.0004, 1): 0.12726964164003884,
+    ('dutch-roll-oscillation-classified', 0.0004, 2): 0.12726629996686564,
+    ('dutch-roll-oscillation-classified', 0.0004, 3): 0.12726034633533076,
+    ('dutch-roll-oscillation-classified', 0.0004, 4): 0.1272701326157519,
+    ('dutch-roll-oscillation-classified', 0.0004, 5): 0.12726587911782666,
+    ('dutch-roll-oscillation-classified', 0.004, 1): 0.12740908035124904,
+    ('dutch-roll-oscillation-classified', 0.004, 2): 0.12737874102464108,
+    ('dutch-roll-oscillation-classified', 0.004, 3): 0.127316883034971,
+    ('dutch-roll-oscillation-classified', 0.004, 4): 0.12741378516963742,
+    ('dutch-roll-oscillation-classified', 0.004, 5): 0.12736757565884754,
+    ('dutch-roll-oscillation-classified', 0.04, 1): 0.13567895597315138,
+    ('dutch-roll-oscillation-classified', 0.04, 2): 0.1356799359504564,
+    ('dutch-roll-oscillation-classified', 0.04, 3): 0.13487534009736737,
+    ('dutch-roll-oscillation-classified', 0.04, 4): 0.13570440202950648,
+    ('dutch-roll-oscillation-classified', 0.04, 5): 0.13491956012134837,
+}
+# NOISE_SIGMA_C:end
+
+#: (setting, what it is, diverged cells of 120, diverged per noise level, noise-free
+#: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
+#: ``python research/noise_sweep.py --ablation``.
+# ABLATION:begin
+ABLATION: list = []
+# ABLATION:end
+
+
+def noise_y_limit(scenario_data) -> float:
+    """y_limit of the diverged-record test: the scenario's own, else 4 y_amp (twice the
+    peak-to-peak range of the pulse command, which spans -y_amp..y_amp; the protective
+    y_limit of the fault rows)."""
+    own = scenario_data.get("supervisor", {}).get("y_limit")
+    return float(own) if own is not None else 4.0 * scenario_data["command"]["y_amp"]
+
+
+def noise_data(name: str, fraction: float, supervisor=None) -> dict:
+    """The scenario's data with white sensor noise ``fraction * y_amp`` (its own sensor errors
+    kept), and optional ``[supervisor]`` overrides (the ablation)."""
+    d = copy.deepcopy(load_scenario(name).data)
+    d["sensor"] = {**d.get("sensor", {}), "noise_std": fraction * d["command"]["y_amp"]}
+    if supervisor:
+        d["supervisor"].update(supervisor)
+    return d
+
+
+def diverged_reasons(rec, events, y_limit: float, window: int) -> list:
+    """Why a record counts as diverged (empty: it did not): a loss-of-control event, max |y|
+    above ``y_limit``, or RMS(y_com - y) over the last decision window above 2 x that of the
+    window before (``window`` samples each)."""
+    out = []
+    if any(e["kind"] == "loss-of-control" for e in events):
+        out.append("loss-of-control event")
+    ymax = float(np.max(np.abs(rec.y))) if rec.y.size else float("nan")
+    if not ymax <= y_limit:
+        out.append(f"max |y| = {ymax:.3g} > y_limit {y_limit:g}")
+    e = rec.y_com - rec.y
+    if e.shape[0] >= 2 * window:
+        last = np.sqrt(np.mean(np.sum(e[-window:] ** 2, axis=1)))
+        before = np.sqrt(np.mean(np.sum(e[-2 * window:-window] ** 2, axis=1)))
+        if not last <= 2.0 * before:
+            out.append(f"RMS(y_com - y) over the last window {last:.3g} > 2 x {before:.3g}")
+    else:
+        out.append("record shorter than two decision windows")
+    return out
+
+
+def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
+    """One cell of the noise sweep: the whole scenario with sensor noise, protective rules as
+    the scenario sets them (off in the reproductions). Returns sigma_c (the scenario's own
+    normalization, whole run), max |y|, the divergence reasons and the supervisor's actions."""
+    import warnings
+
+    d = noise_data(name, fraction, supervisor)
+    sc = validate(d, f"{name}+noise {fraction:g}")
+    sim = build_simulation(sc, seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # overflow in a diverged record's metrics
+        sim.run()
+        rec, ctl, metrics = finish_closed_loop(sc, sim)
+    window = max(1, int(round(d["supervisor"].get("decision_interval_s", 1.0)
+                              * d["sampling"]["rate_hz"])))
+    counts: dict = {}
+    for e in ctl.events:
+        counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+        if e["kind"] == "rejected":  # "add-mode: validation: ...; current: ..." -> the tests
+            for part in e["rule"].split(": ", 1)[-1].split("; "):
+                key = "rejected by " + part.split(":")[0]
+                counts[key] = counts.get(key, 0) + 1
+    return {"sigma_c": float(metrics["sigma_c"]), "max_y": float(np.max(np.abs(rec.y))),
+            "diverged": diverged_reasons(rec, ctl.events, noise_y_limit(d), window),
+            "events": counts, "u": rec.u.copy(),
+            "event_times": [(e["kind"], float(e["t"])) for e in ctl.events]}
 
 
 def protection(scenario_data) -> dict:
@@ -160,7 +391,64 @@ def markdown() -> str:
               "| fault | " + " | ".join(SCENARIOS) + " |", "|---" * (len(SCENARIOS) + 1) + "|"]
     for name in FAULTS:
         lines.append(f"| {name} | " + " | ".join(OUTCOMES[(s, name)] for s in SCENARIOS) + " |")
+    lines += noise_markdown()
     return "\n".join(lines) + "\n"
+
+
+def noise_markdown() -> list:
+    """The noise sweep's section of docs/faults.md."""
+    pct = ", ".join(f"{100 * f:g} %" for f in NOISE_FRACTIONS)
+    lines = ["", "## Noise sweep", "",
+             f"Every scenario above with white sensor noise at {pct} of its command amplitude "
+             f"y_amp, seeds {NOISE_SEEDS[0]} to {NOISE_SEEDS[-1]}, over its whole duration, "
+             "protective rules as the scenario sets them (off in the reproductions): what "
+             "keeps these runs from diverging is the model-update path alone. "
+             "`tests/faults/test_fault_matrix.py` runs every cell and asserts that it does not "
+             "diverge (the cells listed below excepted) and that its sigma_c is the one "
+             "pinned here. A record is diverged when it has a loss-of-control event, or max "
+             "|y| above y_limit (the scenario's own; none of them sets one, so 4 y_amp: twice "
+             "the peak-to-peak range of the pulse command), or RMS(y_com - y) over the last "
+             "decision interval above 2 x that of the interval before. The table gives "
+             "sigma_c of the whole run in the scenario's normalization (`[merit]`); measured "
+             "by `python research/noise_sweep.py`.", "",
+             "| scenario | noise | " + " | ".join(f"seed {s}" for s in NOISE_SEEDS) + " |",
+             "|---|---|" + "---|" * len(NOISE_SEEDS)]
+    for name in SCENARIOS:
+        for f in NOISE_FRACTIONS:
+            cells = []
+            for seed in NOISE_SEEDS:
+                v = NOISE_SIGMA_C.get((name, f, seed))
+                cells.append("—" if v is None else f"{v:.4g}")
+            mark = " (diverges)" if (name, f) in NOISE_DIVERGED else ""
+            lines.append(f"| {name} | {100 * f:g} %{mark} | " + " | ".join(cells) + " |")
+    if NOISE_DIVERGED:
+        lines += ["", "Cells pinned as diverged:", ""]
+        seen: set = set()
+        for (name, _f), why in NOISE_DIVERGED.items():
+            if (name, why) in seen:
+                continue
+            seen.add((name, why))
+            fs = ", ".join(f"{100 * g:g} %" for (n2, g), w2 in NOISE_DIVERGED.items()
+                           if n2 == name and w2 == why)
+            lines.append(f"- `{name}` at {fs}: {why}.")
+    if ABLATION:
+        lines += ["", "### Which check does the work", "",
+                  "The sweep again with one setting changed at a time (`python "
+                  "research/noise_sweep.py --ablation`): diverged cells of "
+                  f"{len(SCENARIOS) * len(NOISE_FRACTIONS) * len(NOISE_SEEDS)}, per noise "
+                  "level, the noise-free reproductions whose run changes (of "
+                  f"{len(SCENARIOS)}), and over the sweep the refusals by each install test "
+                  "and the fallbacks of the probation.", "",
+                  "| setting | what | diverged | " + " | ".join(
+                      f"{100 * f:g} %" for f in NOISE_FRACTIONS)
+                  + " | noise-free changed | refusals and fallbacks |",
+                  "|---|---|---|" + "---|" * len(NOISE_FRACTIONS) + "---|---|"]
+        for label, what, n, per, changed, acts in ABLATION:
+            a = ", ".join(f"{k.replace('rejected by ', '')} {v}" for k, v in sorted(
+                acts.items())) or "—"
+            lines.append(f"| {label} | {what} | {n} | " + " | ".join(
+                str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
+    return lines
 
 
 if __name__ == "__main__":

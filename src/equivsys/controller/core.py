@@ -46,13 +46,15 @@ from equivsys.controller import step as _k
 from equivsys.controller.holder import StateHolder
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
+from equivsys.models import ArmaModel
 from equivsys.probe import probe_schedule, probe_value
 from equivsys.state import load_state, register, save_state
 from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
-from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
+from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, simulation_error
 from equivsys.supervise.config import RULES, SupervisorConfig, SupervisorState
-from equivsys.supervise.merit import MeritTracker
+from equivsys.supervise.merit import C as MERIT_C
+from equivsys.supervise.merit import MeritTracker, rms_value
 from equivsys.supervise.stages import next_stage
 
 __all__ = ["AdaptiveController"]
@@ -173,14 +175,18 @@ class AdaptiveController:
                                         self.cfg.convergence_tol, width=nw)
         self._div = DivergenceMonitor(self.cfg.sigma_lms_div,
                                       max(1, int(round(self.cfg.t_div_s / (ticks * dt)))))
-        self._window = (NumeratorWindow(r, m, history=max(model.n, 1) + 4,
-                                        min_samples=window[0], max_samples=window[1])
-                        if numerator == "batch-ls" else None)
+        # the last window[1] measurements and inputs: the batch-LS numerator's data, and the
+        # records a model update is validated on (supervise.updates.screen_update)
+        self._window: NumeratorWindow | None = NumeratorWindow(
+            r, m, history=max(model.n, 1) + 4, min_samples=window[0], max_samples=window[1])
         self._window_size = tuple(int(w) for w in window)
         self._ident0 = identifier.snapshot()
         self._last_good = compensator
         self._last_good_model = model
         self._last_info: dict = {}
+        self._probation: dict | None = None  # the install on probation (see _start_probation)
+        self._y_ref: tuple | None = None  # (|y|, |u|) references kept after a fallback
+        self._trace_fake = 0  # rows of the trace buffer skipped when draining (probation)
         self._no_window = None
         self._cf = np.zeros(len(_CF))
         self._ci = np.zeros(len(_CI), dtype=np.int64)
@@ -245,6 +251,7 @@ class AdaptiveController:
             np.zeros(3))
         self._holder = StateHolder(self._state)
         self._kernels = _k.kernels(self._state)
+        self._arm_trace()
 
     @property
     def compiled_state(self) -> _k.AdaptiveState:
@@ -463,6 +470,9 @@ class AdaptiveController:
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",
                                 "rule": "failure detected (given)"})
+        if status & _k.TRACE_FULL and self._probation is not None and \
+                self._probation_tick(t, kk):
+            return u  # fell back: the decision of this tick no longer applies
         if status & _k.DECIDE:
             self._act(int(self._ci[_CI["code"]]), t, kk)
         return u
@@ -471,18 +481,21 @@ class AdaptiveController:
         """Keep the decision-tick rows the compiled step wrote (one block per drain; only the
         last ``trace_limit`` rows are kept)."""
         n = int(self._ci[_CI["trace_n"]])
-        if n == 0:
+        f0 = self._trace_fake
+        if n <= f0:
             return
         f = self.identifier
         model = (self.model, (f.n_beta, f.r, f.m)) if self.update_kind == "gamma" else None
-        self._trace_blocks.append((st.trace_t[:n].copy(), st.trace_s[:n].copy(),
-                                   st.trace_th[:n].copy(), f.p, model))
-        self._trace_pending += n
+        self._trace_blocks.append((st.trace_t[f0:n].copy(), st.trace_s[f0:n].copy(),
+                                   st.trace_th[f0:n].copy(), f.p, model))
+        self._trace_pending += n - f0
         limit = self._trace_rows["t"].maxlen
         while limit is not None and \
                 self._trace_pending - self._trace_blocks[0][0].shape[0] >= limit:
             self._trace_pending -= self._trace_blocks.popleft()[0].shape[0]
         self._ci[_CI["trace_n"]] = 0
+        self._trace_fake = 0
+        self._arm_trace()
 
     # -- known probe input --------------------------------------------------------------------
     def _probe_sample(self) -> None:
@@ -563,6 +576,17 @@ class AdaptiveController:
         cfg = self.cfg
         umax = float(np.max(np.abs(u)))
         ymax = float(np.max(np.abs(y)))
+        p = self._probation
+        if p is not None and not (cfg.protect and (umax >= cfg.u_limit or ymax > cfg.y_limit)):
+            # the probation's limits, not a protective rule of the configuration
+            what, ratio, ref = (("|u|", cfg.fallback_u_ratio, p["u_ref"])
+                                if umax >= self._cf[_CF["u_limit"]] else
+                                ("|y|", cfg.fallback_y_ratio, p["y_ref"]))
+            self._fallback(t, kk, f"{what} = {umax if what == '|u|' else ymax:.3g} above "
+                                  f"{ratio:g} x the largest {what} before the install "
+                                  f"({ref:.3g})")
+            return u
+        self._end_probation()  # the protective rule replaces the compensator itself
         rule = (f"control saturation |u| = {umax:.3g}" if umax >= cfg.u_limit
                 else f"output |y| = {ymax:.3g} beyond y_limit")
         if cfg.protect_action == "open-loop":
@@ -589,9 +613,16 @@ class AdaptiveController:
         return u
 
     # -- supervisor -------------------------------------------------------------------------
+    def _batch(self) -> NumeratorWindow | None:
+        """The window when the numerator comes from batch least squares over it."""
+        if self.numerator == "batch-ls" and self._window is not None and self._window.ready:
+            return self._window
+        return None
+
     def _beta(self, alpha_full, n_beta) -> np.ndarray:
-        if self._window is not None and self._window.ready:
-            return self._window.estimate(alpha_full, n_beta)
+        win = self._batch()
+        if win is not None:
+            return win.estimate(alpha_full, n_beta)
         return self.identifier.beta
 
     def _act(self, code: int, t: float, kk: int) -> None:
@@ -652,36 +683,68 @@ class AdaptiveController:
         return updates.continuous_b11(self.design, G, self.dt)
 
     def _new_compensator(self, action: str):
-        """The compensator and design model of a decided update (:mod:`.supervise.updates`)."""
+        """The compensator and design model of a decided update (:mod:`.supervise.updates`),
+        screened before it may be installed (:func:`~.supervise.updates.screen_update`)."""
         self._last_info = {}
+        self._rho_prev = self.rho
+        cfg, f = self.cfg, self.identifier
         if action == "redesign-regulator":
-            rho = self.rho * self.cfg.g_rho
-            Q = None if self.Q is None else self.Q * self.cfg.g_rho ** (self.changes + 1)
+            rho = self.rho * cfg.g_rho
+            Q = None if self.Q is None else self.Q * cfg.g_rho ** (self.changes + 1)
             comp = updates.redesign_regulator(self.compensator, rho, self.design, Q=Q)
+            self._last_info = updates.screen_update(comp, self.model, cfg)
             self.rho = rho  # only once the design has succeeded
             return comp, None
+        batch = self._batch()
+        data = identified = None
         if action == "update-model" and self.update_kind == "gamma":
-            beta = self._beta(self.model.alpha(), self.identifier.n_beta)
-            comp, model, info = updates.update_gamma(self.model, beta, self.design, self.rho,
-                                                     self.cfg, Q=self.Q)
+            known = self.model.alpha()
+            beta = self._beta(known, f.n_beta)
+            comp, model, info = updates.update_gamma(
+                self.model, beta, self.design, self.rho, cfg, Q=self.Q,
+                alpha=None if batch is not None else f.alpha)
+            data, identified = self._records(), ArmaModel(known, beta)
         elif action == "update-model":  # whole-model realization
-            f = self.identifier
-            comp, model, info = updates.update_realize(
-                f.alpha, self._beta(f.alpha, f.n_beta), self.design, self.rho, self.cfg,
-                self.dt)
+            beta = self._beta(f.alpha, f.n_beta)
+            comp, model, info = updates.update_realize(f.alpha, beta, self.design, self.rho,
+                                                       cfg, self.dt)
+            identified = ArmaModel(f.alpha, beta)
         elif action == "add-mode":
-            comp, model, info = updates.add_mode(self.model, self.identifier, self._window,
-                                                 self.design, self.rho, self.cfg)
+            inc = updates.incremental_model(f, batch)
+            comp, model, info = updates.add_mode(self.model, f, batch, self.design, self.rho,
+                                                 cfg, incremental=inc)
+            data, identified = self._records(), inc[1]
         elif action == "remove-mode":
             comp, model, info = updates.remove_mode(self.model, self.design, self.rho)
         else:
             return None, None
+        if action == "remove-mode":
+            info.update(updates.screen_update(comp, model, cfg))
+        else:
+            # a numerator from the filter needs the filter's data; a batch-LS one its window's
+            n_par = int(np.count_nonzero(f.mu_alpha)) + \
+                int(np.count_nonzero(f.mu_beta)) * f.r * f.m
+            info.update(updates.screen_update(
+                comp, model, cfg, current=self.model, data=data, identified=identified,
+                updates=None if batch is not None else f.updates - int(self._ident0.cnt[1]),
+                parameters=n_par, keep_current=self.update_kind != "gamma",
+                gain_margin=self.update_kind != "realize"))
         self._last_info = info
         return comp, model
+
+    def _records(self):
+        """The recorded ``(Y, U)`` of the data window, oldest first (None without one)."""
+        if self._window is None or self._window.length == 0:
+            return None
+        return self._window.records()
 
     def _install(self, new: Compensator, model: ModalModel | None, action: str,
                  st: SupervisorState) -> None:
         old = self.compensator
+        self._end_probation()  # a later install ends an earlier probation
+        ms = self.merit.compiled_state
+        loss_ref = rms_value(ms.s, ms.c, int(ms.cfg[0]), MERIT_C)  # before the reset below
+        sigma_i_prev = self._sigma_i_prev
         self._last_good, self._last_good_model = old, self.model
         self._open_loop = False
         if model is not None:
@@ -707,7 +770,127 @@ class AdaptiveController:
         elif action == "remove-mode":
             self._modes_added -= 1
             self._restart_imlms()
+        self._start_probation(action, st.t, loss_ref, sigma_i_prev)
         self._sync()
+
+    # -- probation and fallback (a failed install is undone) --------------------------------------
+    def _start_probation(self, action: str, t: float, loss_ref: float,
+                         sigma_i_prev: float) -> None:
+        """Put the install just made on probation (``[supervisor] probation_s``).
+
+        Until it ends, two measured tests can undo the install (:meth:`_fallback`): at every
+        sample, ``|y|`` above ``fallback_y_ratio`` times the largest ``|y|`` before the install
+        (the protective-rule check of section V-E.3, its limit set from the record); at every
+        decision instant, RMS(y_com - y) over the last decision interval above
+        ``fallback_loss_ratio`` times its value since the previous change (``loss_ref``).
+        """
+        cfg = self.cfg
+        span = cfg.probation_s
+        if span < 0:  # the wait before the next change (decision_code's rule)
+            span = cfg.rewait_s if cfg.rewait_s >= 0 else cfg.wait_s
+        if span <= 0 or cfg.logic == "none":
+            return
+        y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
+        y_lim = cfg.fallback_y_ratio * y_ref if y_ref > 0 else float("inf")
+        u_lim = cfg.fallback_u_ratio * u_ref if u_ref > 0 else float("inf")
+        self._probation = {"action": action, "t0": float(t), "k_end": int(round(t / self.dt))
+                           + max(1, int(round(span / self.dt))), "y_ref": float(y_ref),
+                           "u_ref": float(u_ref), "loss_ref": float(max(loss_ref, 1e-300)),
+                           "rho": float(self._rho_prev), "sigma_i_prev": float(sigma_i_prev),
+                           "s": 0.0, "c": 0}
+        self._cf[_CF["y_limit"]] = min(cfg.y_limit, y_lim)
+        self._cf[_CF["u_limit"]] = min(cfg.u_limit, u_lim)
+        self._ci[_CI["protect"]] = int(cfg.protect or np.isfinite(y_lim) or np.isfinite(u_lim))
+
+    def _end_probation(self) -> None:
+        """Back to the configured limits; the trace drains as usual again."""
+        if self._probation is None:
+            return
+        self._probation = None
+        self._cf[_CF["y_limit"]] = self.cfg.y_limit
+        self._cf[_CF["u_limit"]] = self.cfg.u_limit
+        self._ci[_CI["protect"]] = int(bool(self.cfg.protect))
+        if int(self._ci[_CI["trace_n"]]) == self._trace_fake:  # no rows pending
+            self._ci[_CI["trace_n"]] = 0
+            self._trace_fake = 0
+
+    def _arm_trace(self) -> None:
+        """During a probation, have the compiled step return at every decision instant: the
+        trace buffer is marked one row short of full (the marked rows are never drained)."""
+        if self._probation is None or int(self._ci[_CI["trace_n"]]) != 0:
+            return
+        cap = int(self._state.trace_t.shape[0])
+        self._trace_fake = cap - 1
+        self._ci[_CI["trace_n"]] = cap - 1
+
+    def _probation_tick(self, t: float, kk: int) -> bool:
+        """The decision-interval loss test of a probation; True when it fell back."""
+        p = self._probation
+        assert p is not None
+        ms = self.merit.compiled_state
+        w = int(ms.cfg[0])
+        if w > 0:  # a sliding window: its own RMS
+            loss = rms_value(ms.s, ms.c, w, MERIT_C)
+        else:
+            s, c = float(ms.s[MERIT_C]), int(ms.c[MERIT_C])
+            if c < p["c"]:  # the sums restarted (failure flag)
+                p["s"], p["c"] = 0.0, 0
+            dc = c - p["c"]
+            loss = float(np.sqrt(max(s - p["s"], 0.0) / dc)) if dc > 0 else 0.0
+            p["s"], p["c"] = s, c
+        if loss > self.cfg.fallback_loss_ratio * p["loss_ref"]:
+            self._fallback(t, kk, f"RMS(y_com - y) = {loss:.3g} over the last decision "
+                                  f"interval, above {self.cfg.fallback_loss_ratio:g} x "
+                                  f"{p['loss_ref']:.3g} before the install")
+            return True
+        if kk >= p["k_end"]:
+            self._end_probation()
+        return False
+
+    def _fallback(self, t: float, kk: int, rule: str) -> None:
+        """Undo the install on probation: the compensator and design model installed before
+        it come back (the fig V-4 "remove the last mode", without waiting for sigma_I)."""
+        p = self._probation
+        assert p is not None
+        self._end_probation()
+        bad, good, model = self.compensator, self._last_good, self._last_good_model
+        action = p["action"]
+        if action == "update-model" and self.update_kind == "realize":
+            # another state space: the state that model fits to the recorded data
+            rec = self._records()
+            xh = np.zeros(good.n)
+            seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
+            if rec is not None and rec[0].shape[0] >= seg:
+                try:
+                    xh = simulation_error(*model.assemble(), rec[0], rec[1], seg).state
+                except (ValueError, np.linalg.LinAlgError):
+                    pass
+        elif good.n <= bad.n:  # the retained estimates (blocks appended, or same model)
+            xh = bad.xh[: good.n]
+        else:
+            xh = np.concatenate([bad.xh, np.zeros(good.n - bad.n)])
+        good.reset(xh)
+        self.compensator, self.model = good, model
+        self._last_good, self._last_good_model = good, model
+        self.rho = p["rho"]
+        self._sigma_i_prev = p["sigma_i_prev"]
+        self._open_loop = False
+        self.changes += 1
+        self._t_mod = t
+        self._y_ref = (p["y_ref"], p["u_ref"])  # the failed install's record is no reference
+        self.merit.reset()
+        self._conv.reset()
+        self._div.reset()
+        if action == "add-mode":
+            self._modes_added -= 1
+            self._restart_imlms()
+        elif action == "remove-mode":
+            self._modes_added += 1
+            self._restart_imlms()
+        self._sync()
+        self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
+                            "action": f"{action} of t = {p['t0']:g} undone: the compensator "
+                                      f"before it is back", "order": int(good.n)})
 
     def _restart_imlms(self) -> None:
         """A new IMLMS stage over the updated model (:func:`~.supervise.stages.next_stage`)."""

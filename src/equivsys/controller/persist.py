@@ -66,6 +66,8 @@ def controller_state(ctl) -> dict:
         "probe": None if ctl.probe is None else plain(ctl.probe),
         "probe_on": bool(ctl._probe_on_py), "probe_done": bool(ctl._probe_done),
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
+        "probation": None if ctl._probation is None else plain(ctl._probation),
+        "y_ref": None if ctl._y_ref is None else [float(v) for v in ctl._y_ref],
         "trace_limit": tr["t"].maxlen,
         "trace": {key: list(v) for key, v in tr.items()},
     }
@@ -192,8 +194,26 @@ def controller_from_state(cls, d):
     if len({len(v) for v in rows.values()}) > 1:
         raise ValueError("trace: its columns have different lengths")
     ctl._trace_rows = rows
-    ctl._sync()
+    ctl._probation = _probation(r)
+    if r.has("y_ref"):
+        ref = r.array("y_ref", (2,))
+        ctl._y_ref = (float(ref[0]), float(ref[1]))
+    ctl._sync()  # re-arms a probation's trace (AdaptiveController._arm_trace)
     return ctl
+
+
+def _probation(r: Reader):
+    """The install on probation, from its saved form (None when there is none)."""
+    if not r.has("probation"):
+        return None
+    p = r.sub("probation")
+    action = p.str("action", ("redesign-regulator", "update-model", "add-mode",
+                              "remove-mode"))
+    out = {"action": action, "k_end": p.int("k_end", 0), "c": p.int("c", 0)}
+    for key in ("t0", "y_ref", "u_ref", "loss_ref", "rho", "s"):
+        out[key] = p.float(key, 0.0)
+    out["sigma_i_prev"] = p.float("sigma_i_prev", finite=False)
+    return out
 
 
 def _probe(raw, m: int, dt: float):

@@ -10,6 +10,12 @@
   outside the unit circle.
 * :func:`classify_uncontrollable` -- the controllability threshold that classifies a mode as
   sensor noise (section VI-C), using :func:`equivsys.design.checks.mode_controllability`.
+* :func:`simulation_error` -- how well a design model explains recorded measurements: its
+  output driven by the recorded inputs, with the initial state fitted by least squares per
+  segment (output error, so white measurement noise does not bias it the way it biases the
+  equation-error identifiers of eqs 2.38/2.69).
+* :func:`block_issues` -- the modal blocks of a design model that are unobservable, or
+  uncontrollable without being classified as sensor noise or disturbance (PBH test).
 """
 
 from __future__ import annotations
@@ -20,11 +26,12 @@ import numba as nb
 import numpy as np
 
 from equivsys._codegen import fixed_size, formula
-from equivsys.design.checks import mode_controllability
+from equivsys.design.checks import PBH_TOL, mode_controllability, pbh_measure
 from equivsys.models import ArmaModel
 
 __all__ = ["ConvergenceMonitor", "DivergenceMonitor", "ConvState", "DivState", "conv_push",
-           "conv_rate", "div_update", "pole_zero_issues", "classify_uncontrollable"]
+           "conv_rate", "div_update", "pole_zero_issues", "classify_uncontrollable",
+           "SimulationFit", "simulation_error", "block_issues"]
 
 
 class ConvState(NamedTuple):
@@ -378,3 +385,159 @@ def classify_uncontrollable(Phi, Gamma, blocks, tol: float = 1e-4,
         raise ValueError(f"measure: expected 'max_gamma' or 'pbh', got {measure!r}")
     res = mode_controllability(Phi, Gamma, blocks=blocks)
     return [i for i, mc in enumerate(res) if getattr(mc, measure) < tol]
+
+
+class SimulationFit(NamedTuple):
+    """Result of :func:`simulation_error`.
+
+    Parameters
+    ----------
+    rms : float
+        RMS over the fitted samples of ``|y - y_model|`` (summed over the outputs, like
+        sigma_I of eq 5.32).
+    state : ndarray, shape (n,)
+        The model state after the last record (the state the model predicts for the next
+        sample), from the last segment's fitted initial state.
+    samples : int
+        Records used (a whole number of segments, the most recent ones).
+
+    Examples
+    --------
+    >>> fit = simulation_error([[1.0]], [[1.0]], [[1.0]], np.ones((4, 1)), np.zeros((4, 1)), 2)
+    >>> round(fit.rms, 12), np.round(fit.state, 12).tolist(), fit.samples
+    (0.0, [1.0], 4)
+    """
+
+    rms: float
+    state: np.ndarray
+    samples: int
+
+
+def simulation_error(Phi, Gamma, H, Y, U, segment: int) -> SimulationFit:
+    """Simulation (output) error of ``x(k+1) = Phi x + Gamma u, y = H x`` on recorded data.
+
+    The records are cut into segments of ``segment`` samples (the most recent whole
+    segments); on each the model is driven by the recorded inputs from an initial state
+    fitted by least squares to the recorded outputs. Unlike the one-step prediction of the
+    estimator, the fit is not dominated by the measurement feedback, and unlike the equation
+    error of the identifiers, white measurement noise adds to it without biasing it.
+
+    Parameters
+    ----------
+    Phi, Gamma, H : array_like
+        Discrete model, shapes (n, n), (n, m), (r, n).
+    Y : array_like, shape (N, r)
+        Recorded measurements ``y(k)``.
+    U : array_like, shape (N, m)
+        Recorded inputs ``u(k)`` (applied at the same samples).
+    segment : int
+        Samples per segment (>= 1).
+
+    Returns
+    -------
+    SimulationFit
+
+    Raises
+    ------
+    ValueError
+        Shapes that do not agree, non-finite records, or fewer records than one segment.
+
+    Examples
+    --------
+    >>> Y = np.array([[1.0], [0.5], [0.25], [0.125]])
+    >>> fit = simulation_error([[0.5]], [[1.0]], [[1.0]], Y, np.zeros((4, 1)), 4)
+    >>> round(fit.rms, 12), np.round(fit.state, 12).tolist()
+    (0.0, [0.0625])
+    """
+    Phi = np.asarray(Phi, dtype=float)
+    Gamma = np.asarray(Gamma, dtype=float)
+    H = np.asarray(H, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    U = np.asarray(U, dtype=float)
+    n, m, r = Phi.shape[0], Gamma.shape[1], H.shape[0]
+    if Phi.shape != (n, n) or Gamma.shape != (n, m) or H.shape != (r, n):
+        raise ValueError(f"Phi, Gamma, H: inconsistent shapes {Phi.shape}, {Gamma.shape}, "
+                         f"{H.shape}")
+    if Y.ndim != 2 or U.ndim != 2 or Y.shape[0] != U.shape[0] or Y.shape[1] != r or \
+            U.shape[1] != m:
+        raise ValueError(f"Y, U: expected shapes (N, {r}) and (N, {m}), got {Y.shape} and "
+                         f"{U.shape}")
+    if isinstance(segment, bool) or int(segment) < 1:
+        raise ValueError(f"segment: expected >= 1 samples, got {segment!r}")
+    seg = int(segment)
+    S = Y.shape[0] // seg
+    if S < 1:
+        raise ValueError(f"Y: {Y.shape[0]} records, fewer than one segment of {seg}")
+    if not (np.all(np.isfinite(Y)) and np.all(np.isfinite(U))):
+        raise ValueError("Y, U: records must be finite")
+    Ys = Y[Y.shape[0] - S * seg:].reshape(S, seg, r)
+    Us = U[U.shape[0] - S * seg:].reshape(S, seg, m)
+    Xf = np.zeros((S, n))           # forced response of every segment, from x0 = 0
+    Pk = np.eye(n)                  # Phi^k
+    O = np.empty((seg, r, n))       # H Phi^k: the free response of x0
+    B = np.empty((seg, r, S))
+    for k in range(seg):
+        O[k] = H @ Pk
+        B[k] = (Ys[:, k, :] - Xf @ H.T).T
+        Xf = Xf @ Phi.T + Us[:, k, :] @ Gamma.T
+        Pk = Phi @ Pk
+    A = O.reshape(seg * r, n)
+    b = B.reshape(seg * r, S)
+    x0 = np.linalg.lstsq(A, b, rcond=None)[0]   # (n, S)
+    e = b - A @ x0
+    rms = float(np.sqrt(np.sum(e * e) / (S * seg)))
+    state = Pk @ x0[:, -1] + Xf[-1]
+    return SimulationFit(rms, state, S * seg)
+
+
+def block_issues(Phi, Gamma, H, blocks, exempt=(), tol: float = PBH_TOL) -> list[str]:
+    """PBH tests of the given modal blocks inside the whole design model.
+
+    A block is reported when one of its eigenvalues is unobservable from ``H`` (its estimate
+    would run open loop), or uncontrollable from ``Gamma`` unless the block is ``exempt``
+    (classified as sensor noise or disturbance, section VI-C). The tests are on the whole
+    model, so a block that repeats an eigenvalue of another block also fails them.
+
+    Parameters
+    ----------
+    Phi, Gamma, H : array_like
+        The design model, shapes (n, n), (n, m), (r, n).
+    blocks : sequence of sequences of int
+        0-based state indices of the blocks to test (e.g. the new mode's).
+    exempt : sequence of int
+        Positions in ``blocks`` whose controllability is not required.
+    tol : float
+        Relative PBH tolerance (as :func:`equivsys.design.checks.uncontrollable_modes`).
+
+    Returns
+    -------
+    list of str
+        One finding per failing block; empty when all pass.
+
+    Examples
+    --------
+    >>> Phi = np.diag([0.5, 0.9]); G = np.array([[1.0], [0.0]]); H = np.array([[1.0, 1.0]])
+    >>> block_issues(Phi, G, H, [[1]])
+    ['block 1 (z = 0.9+0j): uncontrollable']
+    >>> block_issues(Phi, G, H, [[1]], exempt=[0])
+    []
+    """
+    Phi = np.asarray(Phi, dtype=float)
+    Gamma = np.asarray(Gamma, dtype=float)
+    H = np.asarray(H, dtype=float)
+    c_scale = max(1.0, float(np.linalg.norm(np.hstack([Phi, Gamma]), 2)))
+    o_scale = max(1.0, float(np.linalg.norm(np.hstack([Phi.T, H.T]), 2)))
+    out = []
+    for i, idx in enumerate(blocks):
+        sl = np.asarray(list(idx), dtype=int)
+        what = []
+        for z in np.linalg.eigvals(Phi[np.ix_(sl, sl)]):
+            if pbh_measure(Phi.T, H.T, z) <= tol * o_scale and "unobservable" not in what:
+                what.append("unobservable")
+            if i not in exempt and pbh_measure(Phi, Gamma, z) <= tol * c_scale and \
+                    "uncontrollable" not in what:
+                what.append("uncontrollable")
+        if what:
+            z0 = complex(np.linalg.eigvals(Phi[np.ix_(sl, sl)])[0])
+            out.append(f"block {i + 1} (z = {z0.real:.4g}{z0.imag:+.4g}j): " + ", ".join(what))
+    return out

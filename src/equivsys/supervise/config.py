@@ -38,10 +38,19 @@ from equivsys._codegen import formula
 from equivsys.state import Reader, register
 
 __all__ = ["SupervisorConfig", "SupervisorState", "ACTIONS", "RULES", "QUIET", "decision_code",
-           "code_of"]
+           "code_of", "INSTALL_CHECKS_OFF"]
 
 ACTIONS = ("none", "wait", "reinit-identifier", "redesign-regulator", "update-model",
            "add-mode", "remove-mode")
+
+
+#: ``[supervisor]`` settings that switch off every install check and the probation added to
+#: the thesis's own tests (the pole/zero and convergence checks of section V-E.3 stay as
+#: configured): the supervisor as chapter V specifies it. Finite values, so that they also
+#: fit a scenario file.
+INSTALL_CHECKS_OFF = {"validate_ratio": 1e9, "min_updates_per_parameter": 0.0,
+                      "stability_margin": 0.0, "identified_check": "off", "gain_margin": 1.0,
+                      "current_tol": 1e9, "probation_s": 0.0}
 
 
 @register("supervisor-config")
@@ -118,6 +127,50 @@ class SupervisorConfig:
     protect_action : {"last-good", "open-loop"}
         What replaces the compensator: the last known-good one (the only choice for an
         open-loop unstable plant) or no control at all.
+    validate_ratio : float
+        Output-error validation of a model update before it is installed (``update =
+        "gamma"`` and ``"increment"``): the new design model, driven by the recorded inputs of
+        the last ``window_max`` samples with its initial state fitted per segment, must leave
+        at most this fraction of the current model's simulation error (0.8: at least 20 %
+        less). ``inf`` (or any huge number): off. See
+        :func:`~equivsys.supervise.updates.screen_update`.
+    validate_segment_s : float
+        Segment length of that validation, s (one initial state fitted per segment).
+    min_updates_per_parameter : float
+        An identified update needs at least this many identifier updates since the filter's
+        last (re)start per identified parameter (a mode whose numerator is still the restart
+        value has Gamma exactly 0). 0: off.
+    stability_margin : float
+        The designed loop must have its regulator and estimator poles within
+        ``|z| <= 1 - stability_margin`` on its model (section V-E.3 asks only ``< 1``).
+    gain_margin : float
+        A Gamma update or an added mode must keep the loop on its design model stable with
+        the input gain scaled from ``1 / gain_margin`` to ``gain_margin``. 1 (the default):
+        off -- the reproductions' own designs tolerate less than 2.5 (the helicopter's down
+        to 0.47, the dutch roll's case b up to about 2.3) and 2 does not refuse the
+        noise-biased spacecraft modes (docs/faults.md).
+    identified_check : {"record", "reject", "off"}
+        The new compensator in closed loop with the identified model itself (the combined
+        IMLMS or LMS ARMA model, realized by chapter IV): record its spectral radius in the
+        event, refuse the install when it is not below 1, or skip it.
+    current_tol : float
+        A mode added or a whole model realized must keep the current design model under
+        control: the new compensator's loop with it has spectral radius at most
+        ``1 + current_tol`` (the noise-free reproductions reach 1.0001). ``inf``: off.
+    probation_s : float
+        After each install the loop is on probation for this long (negative: the wait before
+        the next change, ``rewait_s`` or ``wait_s``; 0: no probation). A failed probation
+        restores the compensator and model installed before it (event ``fallback``).
+    fallback_loss_ratio : float
+        Probation fails when RMS(y_com - y) over one decision interval exceeds this multiple
+        of its value since the previous change, measured at the install. ``inf``: off.
+    fallback_y_ratio : float
+        Probation fails at the first sample with ``|y|`` above this multiple of the largest
+        ``|y|`` before the install (the protective rule of section V-E.3 on a limit set from
+        the record). ``inf``: off.
+    fallback_u_ratio : float
+        The same on ``|u|``: above this multiple of the largest ``|u|`` before the install
+        (an unstable loop shows in the control first). ``inf``: off.
     """
 
     logic: str = "none"
@@ -151,6 +204,20 @@ class SupervisorConfig:
     protect_action: str = "last-good"
     trace_limit: int = 100_000
     renormalize: bool = False
+    validate_ratio: float = 0.8
+    validate_segment_s: float = 5.0
+    min_updates_per_parameter: float = 10.0
+    stability_margin: float = 1e-3
+    gain_margin: float = 1.0
+    identified_check: str = "record"
+    current_tol: float = 2e-4
+    probation_s: float = -1.0
+    fallback_loss_ratio: float = 5.0
+    fallback_y_ratio: float = 2.5
+    fallback_u_ratio: float = 3.0
+
+    def __post_init__(self) -> None:
+        _check_robust_fields(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> SupervisorConfig:
@@ -232,6 +299,47 @@ class SupervisorConfig:
             else:
                 vals[f.name] = r.str(f.name)
         return cls.from_dict(vals)
+
+
+def _check_robust_fields(c: SupervisorConfig) -> None:
+    """The thresholds of the noise-robust model building (named errors)."""
+    def number(name: str) -> float:
+        v = getattr(c, name)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise TypeError(f"supervisor.{name}: expected a number, got {type(v).__name__}")
+        v = float(v)
+        if v != v:
+            raise ValueError(f"supervisor.{name}: expected a number, got nan")
+        return v
+
+    for name in ("validate_ratio", "fallback_loss_ratio", "fallback_y_ratio",
+                 "fallback_u_ratio"):
+        if not number(name) > 0:
+            raise ValueError(f"supervisor.{name}: expected a ratio > 0 (inf: off), "
+                             f"got {getattr(c, name)!r}")
+    seg = number("validate_segment_s")
+    if not (0 < seg < float("inf")):
+        raise ValueError(f"supervisor.validate_segment_s: expected a finite length > 0, "
+                         f"got {c.validate_segment_s!r}")
+    mu = number("min_updates_per_parameter")
+    if not (0 <= mu < float("inf")):
+        raise ValueError(f"supervisor.min_updates_per_parameter: expected a finite number "
+                         f">= 0, got {c.min_updates_per_parameter!r}")
+    sm = number("stability_margin")
+    if not 0 <= sm < 1:
+        raise ValueError(f"supervisor.stability_margin: expected 0 <= margin < 1, "
+                         f"got {c.stability_margin!r}")
+    if not 1 <= number("gain_margin") < float("inf"):
+        raise ValueError(f"supervisor.gain_margin: expected a finite factor >= 1 (1: off), "
+                         f"got {c.gain_margin!r}")
+    if not number("current_tol") >= 0:
+        raise ValueError(f"supervisor.current_tol: expected a number >= 0 (inf: off), "
+                         f"got {c.current_tol!r}")
+    if number("probation_s") == float("inf"):
+        raise ValueError("supervisor.probation_s: expected a finite time, got inf")
+    if c.identified_check not in ("record", "reject", "off"):
+        raise ValueError(f"supervisor.identified_check: expected record, reject or off, "
+                         f"got {c.identified_check!r}")
 
 
 @dataclass

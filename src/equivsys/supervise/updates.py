@@ -17,6 +17,13 @@ decision's event. None of them changes its arguments, so a rejected update (a
 
 :func:`design_checked` is the design all of them end in: the compensator of spec 02 section 7
 on the new model, refused unless its regulator and estimator are stable on that model.
+
+:func:`screen_update` is what a decided update must pass before it is installed, beyond the
+thesis's pole/zero and convergence tests (section V-E.3): a stability margin on the design
+model, the PBH tests of a new mode inside the whole design model, an output-error validation
+of the new model on the recorded measurements (white measurement noise biases the
+equation-error identifiers of eqs 2.38/2.69, not a simulation error), enough identifier data
+since its last restart, and the new loop closed around the identified model itself.
 """
 
 from __future__ import annotations
@@ -40,14 +47,15 @@ from equivsys.supervise.assembly import (
     realize_block,
     split_with_known,
 )
-from equivsys.supervise.checks import pole_zero_issues
+from equivsys.supervise.checks import block_issues, pole_zero_issues, simulation_error
 
 if TYPE_CHECKING:
     from equivsys.identify import IMLMS, NumeratorWindow
     from equivsys.supervise.config import SupervisorConfig
 
 __all__ = ["design_checked", "check_issues", "redesign_regulator", "update_gamma",
-           "update_realize", "add_mode", "remove_mode", "poles_json", "continuous_b11"]
+           "update_realize", "add_mode", "remove_mode", "poles_json", "continuous_b11",
+           "incremental_model", "design_radius", "screen_update", "gain_margin_radius"]
 
 #: What every model update returns: the compensator, the new design model, and the facts worth
 #: recording in the decision's event.
@@ -121,12 +129,35 @@ def design_checked(Phi: ArrayLike, Gamma: ArrayLike, H: ArrayLike, design: dict,
     return comp
 
 
-def _check_stable(comp: Compensator) -> None:
-    # the regulator is judged on the states it regulates: noise and disturbance modes are
-    # uncontrollable and keep their own (possibly undamped) eigenvalues in Phi - Gamma C
+def design_radius(comp: Compensator) -> float:
+    """Largest pole modulus of a compensator's loop on its own model (separation).
+
+    The regulator is judged on the states it regulates: noise and disturbance modes are
+    uncontrollable and keep their own (possibly undamped) eigenvalues in ``Phi - Gamma C``.
+
+    Parameters
+    ----------
+    comp : Compensator
+        The compensator (its model is ``comp.Phi, comp.Gamma, comp.H``).
+
+    Returns
+    -------
+    float
+        ``max(|eig(Phi - Gamma C)| on the regulated states, |eig(Phi - K H)|)``.
+
+    Examples
+    --------
+    >>> comp = design_checked([[0.9]], [[0.1]], [[1.0]], {"rho_filter": 10.0}, 1.0)
+    >>> bool(design_radius(comp) < 0.9)
+    True
+    """
     p = list(comp.regulated_states)
     reg = np.linalg.eigvals(comp.Phi[np.ix_(p, p)] - comp.Gamma[p] @ comp.C[:, p])
-    if np.max(np.abs(reg)) >= 1.0 or np.max(np.abs(comp.estimator_poles())) >= 1.0:
+    return float(max(np.max(np.abs(reg)), np.max(np.abs(comp.estimator_poles()))))
+
+
+def _check_stable(comp: Compensator) -> None:
+    if design_radius(comp) >= 1.0:
         raise ValueError("designed loop is not stable on its model")
 
 
@@ -230,7 +261,8 @@ def continuous_b11(design: dict, Gamma: ArrayLike, dt: float) -> float:
 
 
 def update_gamma(model: ModalModel, beta: ArrayLike, design: dict, rho: float,
-                 cfg: SupervisorConfig, *, Q: ArrayLike | None = None) -> _Update:
+                 cfg: SupervisorConfig, *, Q: ArrayLike | None = None,
+                 alpha: ArrayLike | None = None) -> _Update:
     """Gamma from the identified numerator with Phi and H of ``model`` known (VI-A, eq 4.42).
 
     Parameters
@@ -247,6 +279,10 @@ def update_gamma(model: ModalModel, beta: ArrayLike, design: dict, rho: float,
         ``pole_zero`` and ``zero_max`` are used.
     Q : array_like, optional
         State weight.
+    alpha : array_like, optional
+        The denominator ``beta`` was identified over. Eq 4.42 holds only over the known
+        denominator of ``model``: a numerator identified with another (free) denominator is
+        refused.
 
     Returns
     -------
@@ -255,6 +291,12 @@ def update_gamma(model: ModalModel, beta: ArrayLike, design: dict, rho: float,
         One known block with the identified Gamma.
     info : dict
         ``b11`` (and ``pole_zero_issues`` in record mode).
+
+    Raises
+    ------
+    ValueError
+        ``alpha`` is not the model's denominator, the pole/zero check rejects the model, or
+        the design fails.
 
     Examples
     --------
@@ -267,8 +309,14 @@ def update_gamma(model: ModalModel, beta: ArrayLike, design: dict, rho: float,
     0.2
     """
     info: dict = {}
-    alpha = model.alpha()
-    check_issues(pole_zero_issues(ArmaModel(alpha, beta), zero_max=cfg.zero_max),
+    known = model.alpha()
+    if alpha is not None:
+        a = np.asarray(alpha, dtype=float).ravel()
+        if a.shape != known.shape or not np.allclose(a, known, rtol=1e-9, atol=1e-12):
+            raise ValueError(f"alpha: the numerator was identified over the denominator "
+                             f"{np.round(a, 6).tolist()}, not the model's known "
+                             f"{np.round(known, 6).tolist()} (eq 4.42 needs it held)")
+    check_issues(pole_zero_issues(ArmaModel(known, beta), zero_max=cfg.zero_max),
                  cfg.pole_zero, info)
     Phi, _, H = model.assemble()
     G = gamma_from_numerator(Phi, H, beta)
@@ -326,7 +374,8 @@ def update_realize(alpha: ArrayLike, beta: ArrayLike, design: dict, rho: float,
 
 
 def add_mode(model: ModalModel, identifier: IMLMS, window: NumeratorWindow | None, design: dict,
-             rho: float, cfg: SupervisorConfig) -> _Update:
+             rho: float, cfg: SupervisorConfig, *,
+             incremental: tuple[np.ndarray, ArmaModel] | None = None) -> _Update:
     """Append the mode the IMLMS found as a new modal block (spec 02 section 7.5).
 
     Parameters
@@ -345,6 +394,8 @@ def add_mode(model: ModalModel, identifier: IMLMS, window: NumeratorWindow | Non
         Regulator output weight.
     cfg : SupervisorConfig
         ``pole_zero``, ``controllability_tol`` and ``classify_noise`` are used.
+    incremental : tuple, optional
+        :func:`incremental_model` of ``identifier`` and ``window``, when already computed.
 
     Returns
     -------
@@ -374,15 +425,8 @@ def add_mode(model: ModalModel, identifier: IMLMS, window: NumeratorWindow | Non
     >>> new.n_blocks, info["identified_poles"]
     (2, [[0.8, 0.0]])
     """
-    f = identifier
-    a_known, a_inc = f.known_alpha, f.alpha
-    if window is not None and window.ready:
-        held = np.where(f.mu_alpha == 0.0, a_inc, np.nan)
-        Yw, Uw = window.records()
-        a_inc, beta = estimate_increment(Yw, Uw, a_known, f.p, f.n_beta, alpha_fixed=held)
-        full = ArmaModel(combine_denominators(a_known, a_inc), beta)
-    else:
-        full = ArmaModel(f.combined_alpha, f.beta)
+    a_known = identifier.known_alpha
+    a_inc, full = incremental_model(identifier, window) if incremental is None else incremental
     info: dict = {}
     issues = pole_zero_issues(ArmaModel(a_inc, np.ones((1, 1, 1))), check_zeros=False)
     issues += [f"unstable incremental pole |z| = {abs(z):.4g}"
@@ -407,6 +451,243 @@ def add_mode(model: ModalModel, identifier: IMLMS, window: NumeratorWindow | Non
     comp = design_checked(Phi, G, H, design, rho, noise=new.noise_states(),
                           disturbance=new.disturbance_states())
     return comp, new, info
+
+
+def incremental_model(identifier: IMLMS,
+                      window: NumeratorWindow | None) -> tuple[np.ndarray, ArmaModel]:
+    """The IMLMS's identified mode and combined model (what :func:`add_mode` splits).
+
+    Parameters
+    ----------
+    identifier : IMLMS
+        Its ``alpha`` is the incremental denominator, ``known_alpha`` the known one.
+    window : NumeratorWindow or None
+        When ready, the incremental model is solved by least squares over the window (the
+        equation-error IMLMS's asymptote), with the coefficients whose step size is zero held
+        at their preset (eq 6.25); otherwise the filter's own coefficients are used.
+
+    Returns
+    -------
+    alpha_mode : ndarray, shape (p,)
+        The new mode's denominator.
+    model : ArmaModel
+        The combined model over ``d_known(z) d_mode(z)``.
+
+    Examples
+    --------
+    >>> from equivsys.identify import IMLMS
+    >>> f = IMLMS([0.5], 1, 1, 1, 0.0, 0.0, n_beta=2, alpha0=[0.8], beta0=[[[1.0]], [[-0.3]]])
+    >>> a, full = incremental_model(f, None)
+    >>> a.tolist(), full.n
+    ([0.8], 2)
+    """
+    f = identifier
+    a_known, a_inc = f.known_alpha, f.alpha
+    if window is not None and window.ready:
+        held = np.where(f.mu_alpha == 0.0, a_inc, np.nan)
+        Yw, Uw = window.records()
+        a_inc, beta = estimate_increment(Yw, Uw, a_known, f.p, f.n_beta, alpha_fixed=held)
+        return a_inc, ArmaModel(combine_denominators(a_known, a_inc), beta)
+    return a_inc, ArmaModel(f.combined_alpha, f.beta)
+
+
+def screen_update(comp: Compensator, model: ModalModel, cfg: SupervisorConfig, *,
+                  current: ModalModel | None = None, data=None,
+                  identified: ArmaModel | None = None, updates: int | None = None,
+                  parameters: int | None = None, keep_current: bool = False,
+                  gain_margin: bool = False) -> dict[str, Any]:
+    """The tests a decided update must pass before it is installed (module docstring).
+
+    Every test that applies is run and recorded; the update is refused when any fails.
+
+    * margin: the loop on its design model has its regulated and estimator poles within
+      ``|z| <= 1 - cfg.stability_margin`` (:func:`design_radius`), and (``gain_margin``)
+      stays stable with the model's input gain scaled from ``1 / cfg.gain_margin`` to
+      ``cfg.gain_margin`` (:func:`gain_margin_radius`);
+    * new modes (``model`` has more blocks than ``current``): each new block is observable
+      and, unless classified as sensor noise or disturbance (VI-C), controllable in the
+      whole design model (:func:`~equivsys.supervise.checks.block_issues`);
+    * data (``updates`` given): the identifier made at least
+      ``cfg.min_updates_per_parameter * parameters`` updates since its last (re)start;
+    * validation (``data`` and ``current`` given, ``cfg.validate_ratio`` finite): the new
+      model's simulation error on the records is at most ``cfg.validate_ratio`` times the
+      current model's (:func:`~equivsys.supervise.checks.simulation_error`, segments of
+      ``cfg.validate_segment_s``);
+    * identified (``identified`` given, ``cfg.identified_check`` not ``"off"``): the spectral
+      radius of the new compensator in closed loop with the identified model (realized by
+      chapter IV), below 1 when ``"reject"``;
+    * current (``keep_current`` and ``current`` given): the new compensator in closed loop
+      with the current design model has spectral radius at most ``1 + cfg.current_tol``. An
+      added mode or a whole realized model must not lose control of the part of the plant
+      the loop already holds (the known rigid body of VI-B); not asked of a Gamma update,
+      whose current model a failure has just made wrong (VI-A).
+
+    Parameters
+    ----------
+    comp : Compensator
+        The compensator about to be installed.
+    model : ModalModel
+        Its design model.
+    cfg : SupervisorConfig
+        Thresholds (``stability_margin``, ``validate_ratio``, ``validate_segment_s``,
+        ``min_updates_per_parameter``, ``identified_check``).
+    current : ModalModel, optional
+        The design model installed now.
+    data : tuple of ndarray, optional
+        ``(Y, U)``: recorded measurements (N, r) and inputs (N, m), oldest first.
+    identified : ArmaModel, optional
+        The model the identifier found (before the split into modal blocks).
+    updates : int, optional
+        Identifier updates since its last (re)start.
+    parameters : int, optional
+        Its number of identified parameters (those with a nonzero step size).
+    keep_current : bool
+        Run the current-model test.
+    gain_margin : bool
+        Run the gain-margin test.
+
+    Returns
+    -------
+    dict
+        What was measured: ``design_radius``, and as they apply ``output_error`` (current,
+        new), ``identified_radius``, ``current_radius``, ``identifier_updates``.
+
+    Raises
+    ------
+    ValueError
+        One or more tests failed; the message names each.
+
+    Examples
+    --------
+    >>> from equivsys.supervise.config import SupervisorConfig
+    >>> m = ModalModel([Block(np.array([[0.9]]), np.array([[0.1]]), np.array([[1.0]]), "a")],
+    ...                0.1)
+    >>> comp = design_checked(*m.assemble(), {"rho_filter": 10.0}, 1.0)
+    >>> info = screen_update(comp, m, SupervisorConfig())
+    >>> sorted(info)
+    ['design_radius']
+    >>> screen_update(comp, m, SupervisorConfig(), updates=3, parameters=2)
+    Traceback (most recent call last):
+    ...
+    ValueError: data: 3 identifier updates since its restart, fewer than 10 per parameter (20)
+    """
+    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+
+    info: dict[str, Any] = {}
+    failed: list[str] = []
+    rad = design_radius(comp)
+    info["design_radius"] = rad
+    if rad > 1.0 - cfg.stability_margin:
+        failed.append(f"margin: design-model loop radius {rad:.6g} > 1 - "
+                      f"{cfg.stability_margin:g}")
+    if gain_margin and cfg.gain_margin > 1:
+        worst = gain_margin_radius(comp, model, cfg.gain_margin)
+        info["gain_margin_radius"] = worst
+        if not worst < 1.0:
+            failed.append(f"gain margin: with the input gain scaled by 1/{cfg.gain_margin:g} "
+                          f"to {cfg.gain_margin:g} the design-model loop reaches radius "
+                          f"{worst:.6g}")
+    if current is not None and model.n_blocks > current.n_blocks:
+        states = model.block_states()
+        new = list(range(current.n_blocks, model.n_blocks))
+        exempt = [i for i, b in enumerate(new) if model.blocks[b].noise
+                  or model.blocks[b].disturbance]
+        failed += ["new mode: " + t for t in block_issues(*model.assemble(),
+                                                           [states[b] for b in new], exempt)]
+    if updates is not None and parameters:
+        need = cfg.min_updates_per_parameter * parameters
+        info["identifier_updates"] = int(updates)
+        if updates < need:
+            failed.append(f"data: {updates} identifier updates since its restart, fewer than "
+                          f"{cfg.min_updates_per_parameter:g} per parameter ({need:g})")
+    if data is not None and current is not None and np.isfinite(cfg.validate_ratio):
+        Y, U = data
+        seg = max(1, int(round(cfg.validate_segment_s / model.dt)))
+        if np.asarray(Y).shape[0] >= seg:
+            try:
+                old = simulation_error(*current.assemble(), Y, U, seg).rms
+                now = simulation_error(*model.assemble(), Y, U, seg).rms
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                failed.append(f"validation: {exc}")
+            else:
+                info["output_error"] = [old, now]
+                if not now <= cfg.validate_ratio * old:
+                    failed.append(f"validation: simulation error {now:.4g} on the last "
+                                  f"{np.asarray(Y).shape[0] * model.dt:g} s, not below "
+                                  f"{cfg.validate_ratio:g} x the current model's {old:.4g}")
+    if keep_current and current is not None and np.isfinite(cfg.current_tol):
+        Pc, Gc, Hc = current.assemble()
+        rc = spectral_radius(closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C,
+                                                Phi_plant=Pc, Gamma_plant=Gc, H_plant=Hc))
+        info["current_radius"] = rc
+        if not rc <= 1.0 + cfg.current_tol:
+            failed.append(f"current: loop with the current design model has radius {rc:.6g} "
+                          f"> 1 + {cfg.current_tol:g}")
+    if identified is not None and cfg.identified_check != "off":
+        from equivsys.realize import realize
+
+        try:
+            res = realize(identified)
+            M = closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C,
+                                   Phi_plant=res.A, Gamma_plant=res.B, H_plant=res.H)
+            rid = spectral_radius(M)
+        except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
+            rid = float("nan")
+            info["identified_error"] = str(exc)
+        info["identified_radius"] = rid
+        if cfg.identified_check == "reject" and not rid < 1.0:
+            failed.append(f"identified: loop with the identified model has radius {rid:.6g}")
+    if failed:
+        raise ValueError("; ".join(failed))
+    return info
+
+
+def gain_margin_radius(comp: Compensator, model: ModalModel, g: float) -> float:
+    """Largest loop pole modulus with the design model's input gain scaled within [1/g, g].
+
+    The loop of :func:`~equivsys.design.stability.closed_loop_matrix` with ``Gamma`` of the
+    plant replaced by ``s Gamma`` for ``s`` in ``1/g, 1/sqrt(g), sqrt(g), g`` (the classical
+    gain margin, on every input at once). The eigenvalues of blocks classified as sensor noise
+    or disturbance (VI-C) are uncontrollable and unchanged by any gain; they are left out.
+
+    Parameters
+    ----------
+    comp : Compensator
+        The compensator.
+    model : ModalModel
+        Its design model.
+    g : float
+        Gain factor, > 1.
+
+    Returns
+    -------
+    float
+        The largest modulus over the scalings.
+
+    Examples
+    --------
+    >>> m = ModalModel([Block(np.array([[0.9]]), np.array([[0.1]]), np.array([[1.0]]), "a")],
+    ...                0.1)
+    >>> comp = design_checked(*m.assemble(), {"rho_filter": 10.0}, 1.0)
+    >>> bool(gain_margin_radius(comp, m, 2.0) < 1.0)
+    True
+    """
+    from equivsys.design.stability import closed_loop_matrix
+
+    Phi, G, H = model.assemble()
+    fixed = [complex(z) for b in model.blocks if b.noise or b.disturbance
+             for z in np.linalg.eigvals(b.Phi)]
+    worst = 0.0
+    for sc in (1.0 / g, g ** -0.5, g ** 0.5, g):
+        ev = list(np.linalg.eigvals(closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K,
+                                                        comp.C, Phi_plant=Phi,
+                                                        Gamma_plant=sc * G, H_plant=H)))
+        for z in fixed:  # one copy of each uncontrollable eigenvalue
+            i = int(np.argmin([abs(e - z) for e in ev]))
+            if abs(ev[i] - z) < 1e-6:
+                ev.pop(i)
+        worst = max(worst, float(np.max(np.abs(ev))) if ev else 0.0)
+    return worst
 
 
 def remove_mode(model: ModalModel, design: dict, rho: float) -> _Update:
