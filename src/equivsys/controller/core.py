@@ -38,17 +38,24 @@ Its start and stop are events in the run record.
 
 from __future__ import annotations
 
+import os
 from collections import deque
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from equivsys.controller import step as _k
-from equivsys.controller.holder import StateHolder
+from equivsys.controller.consistency import check_parts
+from equivsys.controller.inputs import copy_signal
+from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
+from equivsys.identify.numerator import WindowState
 from equivsys.models import ArmaModel
 from equivsys.probe import probe_schedule, probe_value
-from equivsys.state import load_state, register, save_state
+from equivsys.state import Reader, load_state, register, save_state
 from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, simulation_error
@@ -60,7 +67,7 @@ from equivsys.supervise.stages import next_stage
 __all__ = ["AdaptiveController"]
 
 #: Decision-tick rows the compiled step buffers before Python drains them into the trace.
-TRACE_BUFFER = 1024
+TRACE_BUFFER = 4096
 
 _CF, _CI = _k.CF, _k.CI
 _TRACE_KEYS = ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")
@@ -126,11 +133,12 @@ class AdaptiveController:
     (1,)
     """
 
-    def __init__(self, model: ModalModel, compensator: Compensator, identifier,
+    def __init__(self, model: ModalModel, compensator: Compensator, identifier: LMS | IMLMS,
                  supervisor: SupervisorConfig, design: dict, dt: float, y_amp: float = 1.0, *,
                  update: str = "gamma", merit_normalization: str = "y_amp",
-                 numerator: str = "adaptive", window=(400, 1000), imlms_options=None,
-                 probe=None):
+                 numerator: str = "adaptive", window: tuple[int, int] = (400, 1000),
+                 imlms_options: dict[str, Any] | None = None,
+                 probe: dict[str, Any] | None = None) -> None:
         if update not in ("gamma", "increment", "realize"):
             raise ValueError(f"update: expected gamma, increment or realize, got {update!r}")
         if numerator not in ("adaptive", "batch-ls"):
@@ -151,6 +159,14 @@ class AdaptiveController:
         if (identifier.m, identifier.r) != (m, r):
             raise ValueError(f"identifier: has {identifier.m} inputs and {identifier.r} "
                              f"outputs, the compensator {m} and {r}")
+        if isinstance(y_amp, bool) or not isinstance(y_amp, int | float | np.floating) or \
+                not (np.isfinite(y_amp) and y_amp > 0):
+            raise ValueError(f"y_amp: expected the command amplitude, a positive number, got "
+                             f"{y_amp!r}")
+        check_parts(model, compensator, identifier, update)
+        limits = default_limits(supervisor.u_limit, supervisor.y_limit, supervisor.loss_limit,
+                                supervisor.protect, float(y_amp), compensator.Phi,
+                                compensator.Gamma, compensator.H, compensator.F)
         self.probe = probe_schedule(probe, m, dt)
         self._probe_on_py = False
         self._probe_done = False
@@ -187,7 +203,7 @@ class AdaptiveController:
         self._probation: dict | None = None  # the install on probation (see _start_probation)
         self._y_ref: tuple | None = None  # (|y|, |u|) references kept after a fallback
         self._trace_fake = 0  # rows of the trace buffer skipped when draining (probation)
-        self._no_window = None
+        self._no_window: WindowState | None = None
         self._cf = np.zeros(len(_CF))
         self._ci = np.zeros(len(_CI), dtype=np.int64)
         self._last_pred = np.zeros(r)
@@ -199,8 +215,11 @@ class AdaptiveController:
                          ("rewait_s", cfg.rewait_s), ("goal", cfg.sigma_c_goal),
                          ("max_changes", cfg.max_changes), ("sigma_i_max", cfg.sigma_i_max),
                          ("sigma_lms_conv", cfg.sigma_lms_conv), ("g_i", cfg.g_i),
-                         ("n_max", cfg.n_max), ("u_limit", cfg.u_limit),
-                         ("y_limit", cfg.y_limit), ("loss_limit", cfg.loss_limit)):
+                         ("n_max", cfg.n_max), ("u_limit", limits.u_limit),
+                         ("y_limit", limits.y_limit), ("loss_limit", limits.loss_limit),
+                         ("y_extreme", min(EXTREME_FACTOR * limits.loss_limit,
+                                           _k.Y_CEILING)),
+                         ("e_prev", np.inf)):
             cf[_CF[key]] = val
         ci = self._ci
         ci[_CI["armed"]] = int(cfg.failure_at_s < 0)
@@ -209,6 +228,12 @@ class AdaptiveController:
         ci[_CI["use_convergence"]] = int(bool(cfg.use_convergence))
         ci[_CI["protect"]] = int(bool(cfg.protect))
         ci[_CI["loss_ticks"]] = max(1, round(cfg.loss_duration_s / dt))
+        ci[_CI["grow_windows"]] = cfg.growth_windows
+        self._ybuf = np.zeros(r)
+        self._ycbuf = np.zeros(r)
+        self._episode: dict | None = None  # the open skip-sample event
+        self._protect_episode: dict | None = None  # the last protect event
+        self._episode_start = 0
         # decision-tick history, bounded so that long runs keep flat memory
         self._trace_rows: dict[str, deque] = {key: deque(maxlen=cfg.trace_limit)
                                               for key in _TRACE_KEYS}
@@ -235,8 +260,6 @@ class AdaptiveController:
         if win is None:
             ci[_CI["has_window"]] = 0
             if self._no_window is None:
-                from equivsys.identify.numerator import WindowState
-
                 self._no_window = WindowState(np.zeros((1, f.r)), np.zeros((1, f.m)),
                                               np.zeros(1, dtype=np.int64))
             wst = self._no_window
@@ -249,8 +272,8 @@ class AdaptiveController:
             wst, self._conv.compiled_state, self._div.compiled_state, self._cf, self._ci,
             self._last_pred, self._probe_u, tt, ts, tth, np.zeros(f.r), np.zeros(f.r), th,
             np.zeros(3))
-        self._holder = StateHolder(self._state)
         self._kernels = _k.kernels(self._state)
+        self._holder = self._kernels.make_holder(self._state)
         self._arm_trace()
 
     @property
@@ -264,12 +287,27 @@ class AdaptiveController:
         return self._state
 
     @property
-    def compiled_step(self):
+    def compiled_step(self) -> Callable[..., int]:
         """The compiled function ``compiled_step(state, y, y_com, u) -> status`` that advances
         :attr:`compiled_state` by one sample (generated from the formulas of
         :mod:`equivsys.controller.step`; the simulator's compiled loop inlines the same
         formulas)."""
-        return self._kernels.step
+        return self._compiled_step
+
+    def _compiled_step(self, state: _k.AdaptiveState, y: np.ndarray, y_com: np.ndarray,
+                       u: np.ndarray) -> int:
+        kern = _k.kernels(state)
+        return int(kern.entry(kern.make_holder(state), y, y_com, u, False))
+    @property
+    def limits(self) -> Limits:
+        """``u_limit``, ``y_limit`` and ``loss_limit`` in force (given or derived:
+        :mod:`equivsys.controller.limits`)."""
+        cf, p = self._cf, self._probation
+        if p is not None:  # the probation's tighter limits are not the controller's
+            return Limits(p["u_limit"], p["y_limit"], float(cf[_CF["loss_limit"]]))
+        return Limits(float(cf[_CF["u_limit"]]), float(cf[_CF["y_limit"]]),
+                      float(cf[_CF["loss_limit"]]))
+
     #: A non-finite measurement is a skipped sample, not an error (the simulator's compiled
     #: loop hands it to :attr:`compiled_step`).
     accepts_nonfinite = True
@@ -327,7 +365,7 @@ class AdaptiveController:
         return self.compensator.y_pred
 
     # -- checkpoints ---------------------------------------------------------------------------
-    def save_state(self, path) -> None:
+    def save_state(self, path: str | os.PathLike[str]) -> None:
         """Save the complete state to the single file ``path`` (see :mod:`equivsys.state`).
 
         Loading it and continuing gives the same outputs, bit for bit.
@@ -340,7 +378,7 @@ class AdaptiveController:
         save_state(self, path)
 
     @classmethod
-    def load_state(cls, path) -> AdaptiveController:
+    def load_state(cls, path: str | os.PathLike[str]) -> AdaptiveController:
         """Restore a controller saved by :meth:`save_state`.
 
         Parameters
@@ -372,7 +410,7 @@ class AdaptiveController:
         return type(self).from_state_dict(self.state_dict())
 
     @classmethod
-    def from_state_dict(cls, d) -> AdaptiveController:
+    def from_state_dict(cls, d: dict[str, Any] | Reader) -> AdaptiveController:
         """Rebuild from :meth:`state_dict`; every entry is checked against the configuration.
 
         Parameters
@@ -390,37 +428,58 @@ class AdaptiveController:
         return controller_from_state(cls, d)
 
     # -- per sample ---------------------------------------------------------------------------
-    def step(self, y, y_com) -> np.ndarray:
+    def step(self, y: ArrayLike, y_com: ArrayLike) -> np.ndarray:
         """One sample: control, estimator update, identification, merit, decisions.
 
         Parameters
         ----------
         y : array_like, shape (r,)
-            Measurement ``y(k)`` (non-finite entries mark a bad sample).
+            Measurement ``y(k)``: real numbers (a number when r = 1). A non-finite entry or
+            one beyond ``EXTREME_FACTOR * loss_limit`` (or 1e150,
+            :mod:`equivsys.controller.limits`) makes the reading extreme: it is skipped
+            (the estimator runs on its prediction, the identifier waits), counted in
+            :attr:`skipped`, and recorded as one ``skip-sample`` event per episode.
         y_com : array_like, shape (r,)
-            Command ``y_com(k)``.
+            Command ``y_com(k)``, finite.
 
         Returns
         -------
         ndarray, shape (m,)
-            Control ``u(k)`` to hold until the next sample.
+            Control ``u(k)`` to hold until the next sample, never beyond ``u_limit``
+            (:attr:`limits`).
+
+        Raises
+        ------
+        TypeError, ValueError
+            ``y`` or ``y_com`` is not ``r`` real numbers, or ``y_com`` is not finite; the
+            controller is left as it was.
+
+        Examples
+        --------
+        >>> from equivsys.scenarios import build_controller, load_scenario
+        >>> ctl = build_controller(load_scenario("helicopter-failure"))
+        >>> ctl.step([0.01], [0.25]).shape
+        (1,)
+        >>> ctl.step("0.01", [0.25])
+        Traceback (most recent call last):
+        ...
+        TypeError: y: expected real numbers, got str
         """
-        r = self._last_pred.shape[0]
-        y = np.asarray(y, dtype=float).reshape(r)
-        y_com = np.asarray(y_com, dtype=float).reshape(r)
-        if not y.flags.c_contiguous:
-            y = y.copy()
-        if not y_com.flags.c_contiguous:
-            y_com = y_com.copy()
+        yb, ycb = self._ybuf, self._ycbuf
+        copy_signal(y_com, ycb, "y_com")
+        copy_signal(y, yb, "y")
         u = np.empty(self.compensator.m)
         if self.probe is not None and not self._probe_done and not self.stopped:
-            self._probe_sample()
-        status = self._kernels.step_entry(self._holder, y, y_com, u)
+            if not np.isfinite(ycb).all():  # before the probe's schedule moves on
+                raise ValueError(f"y_com: entries must be finite, got {ycb.tolist()}")
+            self._probe_sample(self.probe)
+        status = self._kernels.entry(self._holder, yb, ycb, u, False)
         if status:
-            u = self.after_step(status, y, y_com, u)
+            u = self.after_step(status, yb, ycb, u)
         return u
 
-    def after_step(self, status: int, y, y_com, u) -> np.ndarray:
+    def after_step(self, status: int, y: np.ndarray, y_com: np.ndarray,
+                   u: np.ndarray) -> np.ndarray:
         """Python's part of a sample whose compiled step returned ``status`` bits.
 
         Records the events, carries out a pending protective action (then the rest of the
@@ -443,6 +502,8 @@ class AdaptiveController:
         ndarray, shape (m,)
             The control to apply.
         """
+        if status & _k.BAD_COMMAND:
+            raise ValueError(f"y_com: entries must be finite, got {np.asarray(y_com).tolist()}")
         kk = self.k  # the sample's index (already counted unless a protective rule is pending)
         if not status & _k.PENDING:
             kk -= 1
@@ -456,16 +517,32 @@ class AdaptiveController:
                     else "non-finite measurement and non-finite estimator state")
             self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
                                 "rule": f"{what}: the loop has diverged"})
+        if status & _k.SKIP_END and self._episode is not None:
+            ev = self._episode  # the episode's event, completed
+            ev["count"] = self.skipped - self._episode_start
+            ev["k_last"] = kk - self._every
+            self._episode = None
         if status & _k.SKIP_EVENT:
-            self.events.append({"t": t, "k": kk, "kind": "skip-sample",
-                                "rule": "non-finite measurement"})
+            lim = float(self._cf[_CF["y_extreme"]])
+            what = ("non-finite measurement" if not np.all(np.isfinite(y)) else
+                    f"extreme measurement |y| = {float(np.max(np.abs(y))):.3g} > {lim:.3g}")
+            self._episode = {"t": t, "k": kk, "kind": "skip-sample", "rule": what,
+                             "count": 1, "k_last": kk}
+            self._episode_start = self.skipped - 1
+            self.events.append(self._episode)
+        if status & _k.LOSS_GROWTH:
+            self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
+                                "rule": f"the tracking error grew past twice its previous RMS "
+                                        f"and the command's RMS for {self.cfg.growth_windows} "
+                                        f"decision intervals in a row: the loop has diverged"})
         if status & _k.LOSS_PROTECT:
             ymax = float(np.max(np.abs(y)))
             self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
-                                "rule": f"|y| = {ymax:.3g} >= loss_limit {self.cfg.loss_limit}"})
+                                "rule": f"|y| = {ymax:.3g} >= loss_limit "
+                                        f"{self.limits.loss_limit:.3g}"})
         if status & _k.PENDING:
             u = self._protect_action(t, kk, y, u)
-            status |= int(self._kernels.tail_entry(self._holder))
+            status |= int(self._kernels.entry(self._holder, self._ybuf, self._ycbuf, u, True))
         self._drain(self._state)
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",
@@ -498,12 +575,11 @@ class AdaptiveController:
         self._arm_trace()
 
     # -- known probe input --------------------------------------------------------------------
-    def _probe_sample(self) -> None:
+    def _probe_sample(self, pr: dict) -> None:
         t = self.k * self.dt
-        p = probe_value(self.probe, self.k)
+        p = probe_value(pr, self.k)
         on = p is not None
         if on != self._probe_on_py:
-            pr = self.probe
             if on:
                 rule = (f"probe schedule: {pr['shape']}s of {pr['pulse_s']:g} s every "
                         f"{pr['period_s']:g} s, inputs in turn, amplitude "
@@ -518,7 +594,7 @@ class AdaptiveController:
         if on:
             self._probe_u[:] = p
 
-    def set_probe(self, probe) -> None:
+    def set_probe(self, probe: dict[str, Any] | None) -> None:
         """Replace (or, with None, switch off) the known probe input from the next sample.
 
         The schedule's times are controller time (``k dt`` since the first sample). Invalid
@@ -577,7 +653,8 @@ class AdaptiveController:
         umax = float(np.max(np.abs(u)))
         ymax = float(np.max(np.abs(y)))
         p = self._probation
-        if p is not None and not (cfg.protect and (umax >= cfg.u_limit or ymax > cfg.y_limit)):
+        if p is not None and not (cfg.protect and (umax >= p["u_limit"]
+                                                   or ymax > p["y_limit"])):
             # the probation's limits, not a protective rule of the configuration
             what, ratio, ref = (("|u|", cfg.fallback_u_ratio, p["u_ref"])
                                 if umax >= self._cf[_CF["u_limit"]] else
@@ -587,7 +664,7 @@ class AdaptiveController:
                                   f"({ref:.3g})")
             return u
         self._end_probation()  # the protective rule replaces the compensator itself
-        rule = (f"control saturation |u| = {umax:.3g}" if umax >= cfg.u_limit
+        rule = (f"control saturation |u| = {umax:.3g}" if umax >= self.limits.u_limit
                 else f"output |y| = {ymax:.3g} beyond y_limit")
         if cfg.protect_action == "open-loop":
             self._open_loop = True
@@ -608,8 +685,17 @@ class AdaptiveController:
         self._div.reset()
         self._t_mod = t
         self._sync()
-        self.events.append({"t": t, "k": kk, "kind": "protect", "rule": rule,
-                            "action": action + ", identification restarted"})
+        action += ", identification restarted"
+        last = self._protect_episode
+        if last is not None and last["action"] == action and \
+                last["rule"].split(" ")[0] == rule.split(" ")[0] and \
+                kk - last["k_last"] <= self._every:
+            last["count"] += 1  # the same episode (within a decision interval): one event
+            last["k_last"] = kk
+        else:
+            self._protect_episode = {"t": t, "k": kk, "kind": "protect", "rule": rule,
+                                     "action": action, "count": 1, "k_last": kk}
+            self.events.append(self._protect_episode)
         return u
 
     # -- supervisor -------------------------------------------------------------------------
@@ -710,6 +796,8 @@ class AdaptiveController:
                                                        cfg, self.dt)
             identified = ArmaModel(f.alpha, beta)
         elif action == "add-mode":
+            if not isinstance(f, IMLMS):
+                raise TypeError(f"add-mode: needs an IMLMS identifier, not {type(f).__name__}")
             inc = updates.incremental_model(f, batch)
             comp, model, info = updates.add_mode(self.model, f, batch, self.design, self.rho,
                                                  cfg, incremental=inc)
@@ -797,18 +885,22 @@ class AdaptiveController:
                            + max(1, int(round(span / self.dt))), "y_ref": float(y_ref),
                            "u_ref": float(u_ref), "loss_ref": float(max(loss_ref, 1e-300)),
                            "rho": float(self._rho_prev), "sigma_i_prev": float(sigma_i_prev),
-                           "s": 0.0, "c": 0}
-        self._cf[_CF["y_limit"]] = min(cfg.y_limit, y_lim)
-        self._cf[_CF["u_limit"]] = min(cfg.u_limit, u_lim)
+                           "s": 0.0, "c": 0,
+                           # the limits in force before (given or derived), restored after
+                           "u_limit": float(self._cf[_CF["u_limit"]]),
+                           "y_limit": float(self._cf[_CF["y_limit"]])}
+        self._cf[_CF["y_limit"]] = min(self._probation["y_limit"], y_lim)
+        self._cf[_CF["u_limit"]] = min(self._probation["u_limit"], u_lim)
         self._ci[_CI["protect"]] = int(cfg.protect or np.isfinite(y_lim) or np.isfinite(u_lim))
 
     def _end_probation(self) -> None:
         """Back to the configured limits; the trace drains as usual again."""
-        if self._probation is None:
+        p = self._probation
+        if p is None:
             return
         self._probation = None
-        self._cf[_CF["y_limit"]] = self.cfg.y_limit
-        self._cf[_CF["u_limit"]] = self.cfg.u_limit
+        self._cf[_CF["y_limit"]] = p["y_limit"]
+        self._cf[_CF["u_limit"]] = p["u_limit"]
         self._ci[_CI["protect"]] = int(bool(self.cfg.protect))
         if int(self._ci[_CI["trace_n"]]) == self._trace_fake:  # no rows pending
             self._ci[_CI["trace_n"]] = 0

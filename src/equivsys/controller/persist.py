@@ -9,6 +9,7 @@ that an edited or damaged file is a :class:`~equivsys.state.StateFileError`, nev
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,7 @@ __all__ = ["controller_state", "controller_from_state"]
 MAX_EVENTS = 1_000_000
 
 
-def controller_state(ctl) -> dict:
+def controller_state(ctl: Any) -> dict[str, Any]:
     """The state dict of ``ctl`` (see :meth:`AdaptiveController.state_dict`).
 
     Parameters
@@ -68,9 +69,21 @@ def controller_state(ctl) -> dict:
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
         "probation": None if ctl._probation is None else plain(ctl._probation),
         "y_ref": None if ctl._y_ref is None else [float(v) for v in ctl._y_ref],
+        "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
+                     _index(ctl.events, ctl._protect_episode)],
         "trace_limit": tr["t"].maxlen,
         "trace": {key: list(v) for key, v in tr.items()},
     }
+
+
+def _index(events: list, ev) -> int | None:
+    """The position of the event ``ev`` (the object itself) in ``events``, or None."""
+    if ev is None:
+        return None
+    for i in range(len(events) - 1, -1, -1):
+        if events[i] is ev:
+            return i
+    return None
 
 
 def _int_array(r: Reader, key: str, shape, lo: int | None = 0) -> np.ndarray:
@@ -80,7 +93,7 @@ def _int_array(r: Reader, key: str, shape, lo: int | None = 0) -> np.ndarray:
     return a
 
 
-def controller_from_state(cls, d):
+def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     """Rebuild an AdaptiveController from :func:`controller_state` (every entry checked).
 
     Parameters
@@ -169,7 +182,8 @@ def controller_from_state(cls, d):
     # the per-sample numbers
     ctl._cf[:] = r.array("cf", ctl._cf.shape, finite=False)
     cin = _int_array(r, "ci", ctl._ci.shape, lo=None)
-    for name in ("k", "skipped", "changes", "trace_n", "every", "loss_ticks"):
+    for name in ("k", "skipped", "changes", "trace_n", "every", "loss_ticks", "skip_gap",
+                 "win_n", "grow", "grow_windows"):
         if cin[_k.CI[name]] < 0:
             raise ValueError(f"ci: {name} must be >= 0")
     if cin[_k.CI["every"]] != ctl._ci[_k.CI["every"]]:
@@ -183,6 +197,17 @@ def controller_from_state(cls, d):
     ctl._probe_on_py = r.bool("probe_on")
     ctl._probe_done = r.bool("probe_done")
     ctl.events = [e for e in r.list("events", MAX_EVENTS) if isinstance(e, dict)]
+    ep = r.list("episodes", 3)
+    if len(ep) != 3 or not all(v is None or (isinstance(v, int) and not isinstance(v, bool)
+                                             and 0 <= v <= max(len(ctl.events), ctl.skipped))
+                               for v in ep) or ep[1] is None:
+        raise ValueError("episodes: expected [event index or null, count, event index or null]")
+    for i in (ep[0], ep[2]):
+        if i is not None and i >= len(ctl.events):
+            raise ValueError("episodes: an event index beyond the events")
+    ctl._episode = None if ep[0] is None else ctl.events[ep[0]]
+    ctl._episode_start = ep[1]
+    ctl._protect_episode = None if ep[2] is None else ctl.events[ep[2]]
     info = r.raw("last_info")
     ctl._last_info = info if isinstance(info, dict) else {}
     limit = r.int("trace_limit", 1, 10 ** 9)
@@ -210,8 +235,8 @@ def _probation(r: Reader):
     action = p.str("action", ("redesign-regulator", "update-model", "add-mode",
                               "remove-mode"))
     out = {"action": action, "k_end": p.int("k_end", 0), "c": p.int("c", 0)}
-    for key in ("t0", "y_ref", "u_ref", "loss_ref", "rho", "s"):
-        out[key] = p.float(key, 0.0)
+    for key in ("t0", "y_ref", "u_ref", "loss_ref", "rho", "s", "u_limit", "y_limit"):
+        out[key] = p.float(key, 0.0, finite=key not in ("u_limit", "y_limit"))
     out["sigma_i_prev"] = p.float("sigma_i_prev", finite=False)
     return out
 

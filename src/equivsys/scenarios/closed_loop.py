@@ -9,18 +9,25 @@ regulator's dominant damping.
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
+from typing import Any
 
+import numpy as np
+from numpy.typing import ArrayLike
+
+from equivsys.controller.limits import EXTREME_FACTOR, Y_FACTOR
 from equivsys.design import Compensator
 from equivsys.models import StateSpace, discretize
 from equivsys.scenarios.build import build_simulation, continuous_plant, sample_period
 from equivsys.scenarios.loader import Scenario, option
+from equivsys.scenarios.verdict import divergence
 from equivsys.sim.loop import Record, Simulation
 
 __all__ = ["closed_loop_poles", "damping", "finish_closed_loop", "run_closed_loop", "score"]
 
 
-def closed_loop_poles(Phi, Gamma, H, comp: Compensator) -> np.ndarray:
+def closed_loop_poles(Phi: ArrayLike, Gamma: ArrayLike, H: ArrayLike,
+                      comp: Compensator) -> np.ndarray:
     """Eigenvalues of the true plant (Phi, Gamma, H) in closed loop with ``comp``.
 
     State ``[x; xh]`` with ``u = -C xh`` and ``xh+ = Phi_m xh + Gamma_m u + K (H x - H_m xh)``.
@@ -43,7 +50,7 @@ def closed_loop_poles(Phi, Gamma, H, comp: Compensator) -> np.ndarray:
     return np.linalg.eigvals(np.vstack([top, bot]))
 
 
-def damping(z, dt: float) -> tuple[float, float]:
+def damping(z: complex, dt: float) -> tuple[float, float]:
     """Damping ratio and natural frequency (rad/s) of a z-plane root, via ``s = ln z / dt``.
 
     Parameters
@@ -69,7 +76,7 @@ def damping(z, dt: float) -> tuple[float, float]:
     return float(-s.real / wn) if wn > 0 else 1.0, float(wn)
 
 
-def finish_closed_loop(scenario: Scenario, sim: Simulation):
+def finish_closed_loop(scenario: Scenario, sim: Simulation) -> tuple[Record, Any, dict[str, Any]]:
     """Score a finished closed-loop simulation.
 
     Parameters
@@ -96,7 +103,9 @@ def finish_closed_loop(scenario: Scenario, sim: Simulation):
         rec.events = sorted(rec.events + ctl.events, key=lambda e: e["t"])
     metrics = score(scenario, rec, comp, continuous_plant(scenario), dt,
                     option(scenario, "command", "y_amp"),
-                    option(scenario, "merit", "normalization"))
+                    option(scenario, "merit", "normalization"),
+                    ctl.limits.y_limit if adaptive else None,
+                    EXTREME_FACTOR * ctl.limits.loss_limit if adaptive else np.inf)
     metrics["ended_early_at_s"] = (float(rec.t[-1]) if getattr(sim, "ended_early", False)
                                    and rec.t.size else None)
     if adaptive:
@@ -106,7 +115,9 @@ def finish_closed_loop(scenario: Scenario, sim: Simulation):
     return rec, ctl, metrics
 
 
-def run_closed_loop(scenario: Scenario, seed: int, progress=None):
+def run_closed_loop(scenario: Scenario, seed: int,
+                    progress: Callable[[int, int], None] | None = None
+                    ) -> tuple[Record, Any, dict[str, Any]]:
     """Run a closed-loop scenario (fixed or adaptive controller) to the end.
 
     Parameters
@@ -132,8 +143,9 @@ def run_closed_loop(scenario: Scenario, seed: int, progress=None):
     return finish_closed_loop(scenario, sim)
 
 
-def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y_amp: float,
-          normalization: str) -> dict:
+def score(scenario: Scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float,
+          y_amp: float, normalization: str, y_limit: float | None = None,
+          y_extreme: float = np.inf) -> dict[str, Any]:
     """Metrics of a closed-loop record: sigma_c per window and closed-loop roots.
 
     Parameters
@@ -152,12 +164,25 @@ def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y
         Command amplitude.
     normalization : str
         sigma_c divisor (see :class:`~equivsys.supervise.merit.MeritTracker`).
+    y_limit : float, optional
+        Output magnitude beyond which the record has diverged (default: the controller's
+        ``y_limit`` or, when that is infinite, ``Y_FACTOR * y_amp`` of
+        :mod:`equivsys.controller.limits`).
+    y_extreme : float
+        The controller's skip threshold (``EXTREME_FACTOR * loss_limit``): readings beyond
+        it are not counted against ``y_limit``.
 
     Returns
     -------
     dict
-        JSON-friendly metrics.
+        JSON-friendly metrics. ``closed_loop_stable`` is the record's verdict
+        (:func:`~equivsys.scenarios.verdict.divergence`, the reason in ``divergence``);
+        ``final_loop_stable`` that of the last compensator's poles with the plant.
     """
+    if y_limit is None or not np.isfinite(y_limit):
+        y_limit = Y_FACTOR * y_amp
+    sup = scenario.data.get("supervisor", {})
+    window = max(1, int(round(float(sup.get("decision_interval_s", 1.0)) / dt)))
     div = {"y_amp": y_amp, "2y_amp": 2 * y_amp, "none": 1.0}.get(normalization)
 
     def sig(mask):
@@ -189,7 +214,12 @@ def score(scenario, rec: Record, comp: Compensator, ss: StateSpace, dt: float, y
     d = discretize(ss, dt)
     poles = closed_loop_poles(d.A, d.B, d.H, comp)
     m["closed_loop_max_abs_z"] = float(np.max(np.abs(poles)))
-    m["closed_loop_stable"] = bool(m["closed_loop_max_abs_z"] < 1.0)
+    # the design's last compensator with the plant before faults: its poles
+    m["final_loop_stable"] = bool(m["closed_loop_max_abs_z"] < 1.0)
+    # the record itself (equivsys.scenarios.verdict)
+    why = divergence(rec.y, rec.y_com, rec.events, y_limit, window, y_extreme)
+    m["closed_loop_stable"] = why is None
+    m["divergence"] = why
     reg = comp.regulator_poles()
     dom = reg[np.argmax(np.abs(reg))]
     m["regulator_dominant_zeta"], m["regulator_dominant_wn"] = damping(dom, dt)

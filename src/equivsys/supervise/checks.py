@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from equivsys._codegen import fixed_size, formula
+from equivsys._codegen import formula
 from equivsys.design.checks import PBH_TOL, mode_controllability, pbh_measure
 from equivsys.models import ArmaModel
 
@@ -59,7 +59,6 @@ class ConvState(NamedTuple):
 
 
 
-fixed_size(ConvState, "ci", "cf")
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
 def conv_push(buf, ci, th):
@@ -225,7 +224,6 @@ class DivState(NamedTuple):
 
 
 
-fixed_size(DivState, "di", "df")
 @formula
 @nb.njit(cache=True, nogil=True, inline="always")
 def div_update(di, df, sigma_lms, th):
@@ -313,7 +311,7 @@ class DivergenceMonitor:
 
 def pole_zero_issues(model: ArmaModel, *, imag_tol: float = 1e-3, zero_max: float = 3.0,
                      check_zeros: bool = True) -> list[str]:
-    """POLZER checks of a z-domain model before it is accepted (spec 02 section 8.4 item 4).
+    """POLZER checks of a z-domain model before it is accepted (section V-E.3).
 
     Parameters
     ----------
