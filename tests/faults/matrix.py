@@ -160,7 +160,10 @@ NOISE_DIVERGED = {
         "the true plant (loop radius 1.0021 per sample): without adaptation |y| passes "
         "y_limit near 110 s. Under noise the IMLMS's flexible modes are equation-error biased "
         "(1.04 rad/s noise-free, 2.1-2.2 at 0.04 %, 18-19 at 0.4 %, 44-46 at 4 %) and fail the "
-        "output-error validation; the rigid-body loop is kept and drifts out slowly")
+        "output-error validation; the rigid-body loop is kept and drifts out slowly. A looser "
+        "validation (validate_ratio 0.95) accepts the 0.04 % modes, which hold the loop, but "
+        "then three spacecraft-model-building cells at 0.4 % pass y_limit: 13 diverged cells "
+        "instead of 15, so 0.8 is kept")
     for f in NOISE_FRACTIONS}
 
 
@@ -294,7 +297,18 @@ NOISE_SIGMA_C = {
 #: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
 #: ``python research/noise_sweep.py --ablation``.
 # ABLATION:begin
-ABLATION: list = []
+ABLATION = [
+    ('defaults (every check)', 'the install checks and the probation as shipped', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
+    ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them', 39, {0.0004: 5, 0.004: 11, 0.04: 23}, 0, {}),
+    ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on", 25, {0.0004: 5, 0.004: 5, 0.04: 15}, 6, {}),
+    ('without validation', 'output-error validation off', 22, {0.0004: 1, 0.004: 8, 0.04: 13}, 0, {'fallback': 72, 'rejected by pole/zero check': 5, 'rejected by current': 6}),
+    ('without current-model test', 'current-model loop test off', 16, {0.0004: 5, 0.004: 5, 0.04: 6}, 0, {'rejected by validation': 115, 'fallback': 11}),
+    ('without data test', 'identifier-data test off', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
+    ('without stability margin', 'margin 0 (plain < 1)', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
+    ('without probation (no fallback)', 'no fallback after installs', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6}),
+    ('+ identified-model test (reject)', 'loop with the identified model must be stable', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 2, {'rejected by validation': 110, 'rejected by identified': 55, 'rejected by current': 11, 'fallback': 5}),
+    ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 3, {'rejected by gain margin': 101, 'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
+]
 # ABLATION:end
 
 
@@ -360,6 +374,7 @@ def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
                 key = "rejected by " + part.split(":")[0]
                 counts[key] = counts.get(key, 0) + 1
     return {"sigma_c": float(metrics["sigma_c"]), "max_y": float(np.max(np.abs(rec.y))),
+            "closed_loop_stable": bool(metrics["closed_loop_stable"]),
             "diverged": diverged_reasons(rec, ctl.events, noise_y_limit(d), window),
             "events": counts, "u": rec.u.copy(),
             "event_times": [(e["kind"], float(e["t"])) for e in ctl.events]}

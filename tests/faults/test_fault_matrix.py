@@ -1,4 +1,4 @@
-"""Fault matrix: see tests/faults/matrix.py and docs/faults.md."""
+"""Fault matrix and noise sweep: see tests/faults/matrix.py and docs/faults.md."""
 
 import copy
 from pathlib import Path
@@ -10,7 +10,20 @@ from equivsys.scenarios import load_scenario, validate
 from equivsys.scenarios.build import build_simulation
 from equivsys.scenarios.closed_loop import finish_closed_loop
 
-from .matrix import FAULTS, HORIZON_S, OUTCOMES, SCENARIOS, markdown, protection
+from .matrix import (
+    FAULTS,
+    HORIZON_S,
+    NOISE_DIVERGED,
+    NOISE_FRACTIONS,
+    NOISE_SIGMA_C,
+    OUTCOMES,
+    SCENARIOS,
+    diverged_reasons,
+    markdown,
+    noise_data,
+    noise_run,
+    protection,
+)
 
 
 class Inspect:
@@ -68,3 +81,51 @@ def test_fault_matrix(name, fault):
 def test_docs_faults_md_is_current():
     path = Path(__file__).resolve().parents[2] / "docs" / "faults.md"
     assert path.read_text() == markdown(), "regenerate: python -m tests.faults.matrix"
+
+
+# -- the noise sweep (docs/faults.md, "Noise sweep") -------------------------------------------
+#: The seeds run here (the full sweep, seeds 1 to 5, is research/noise_sweep.py, which pins
+#: NOISE_SIGMA_C): seed 3 is that of finding 1.
+TEST_SEEDS = (1, 3)
+
+
+@pytest.mark.parametrize("fraction", NOISE_FRACTIONS)
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_noise_sweep(name, fraction):
+    """White sensor noise at 0.04 %, 0.4 % and 4 % of y_amp over the whole scenario: the
+    record does not diverge (a loss-of-control event, max |y| above y_limit, or RMS(y_com - y)
+    of the last decision interval above twice the one before, each computed here from the
+    record), except the cells pinned in NOISE_DIVERGED; the summary never reports a diverged
+    record as stable; and sigma_c is the pinned one."""
+    for seed in TEST_SEEDS:
+        r = noise_run(name, fraction, seed)
+        if (name, fraction) in NOISE_DIVERGED:
+            assert r["diverged"], (name, fraction, seed, "diverges no more: unpin it")
+        else:
+            assert not r["diverged"], (name, fraction, seed, r["diverged"])
+        if r["diverged"]:
+            assert not r["closed_loop_stable"], (name, fraction, seed, r["diverged"])
+        assert r["sigma_c"] == pytest.approx(NOISE_SIGMA_C[(name, fraction, seed)],
+                                             rel=1e-9, abs=1e-12)
+
+
+def test_finding_1_noisy_model_building_stays_bounded():
+    """Finding 1: spacecraft-model-building with [sensor] noise_std = 0.002 (0.4 % of y_amp),
+    seed 3, reached max |y| = 1.1e17 (the add-mode at t = 50 s installed a compensator whose
+    loop with the true plant has spectral radius 1.043; later add-modes installed blocks with
+    Gamma exactly 0) and still reported closed_loop_stable = true. Now every model update that
+    would make things worse is refused or undone: the output stays within twice the command's
+    peak-to-peak range, the tracking error does not grow, and no installed block has Gamma 0."""
+    d = noise_data("spacecraft-model-building", 0.0)
+    d["sensor"] = {**d.get("sensor", {}), "noise_std": 0.002}
+    sc = validate(d, "finding-1")
+    sim = build_simulation(sc, 3)
+    sim.run()
+    rec, ctl, metrics = finish_closed_loop(sc, sim)
+    y_amp = d["command"]["y_amp"]
+    window = int(round(d["supervisor"]["decision_interval_s"] * d["sampling"]["rate_hz"]))
+    assert not diverged_reasons(rec, ctl.events, 4 * y_amp, window)
+    assert float(np.max(np.abs(rec.y))) < 4 * y_amp
+    assert metrics["closed_loop_stable"]
+    for block in ctl.model.blocks:
+        assert np.max(np.abs(block.Gamma)) > 0.0
