@@ -16,6 +16,7 @@ Two worker processes (the machine is shared). A full sweep is 120 runs, about a 
 from __future__ import annotations
 
 import argparse
+import pprint
 import re
 import sys
 import time
@@ -71,6 +72,14 @@ def _pin(name: str, text: str) -> None:
     path.write_text(pat.sub(lambda m: m.group(1) + text + m.group(2), src))
 
 
+def ablation_text(rows) -> str:
+    """The ``ABLATION = [...]`` block, lines within 100 characters."""
+    body = pprint.pformat(list(rows), width=92, compact=True)
+    lines = ("ABLATION = " + body.replace("\n", "\n" + " " * 11)).split("\n")
+    return "".join(line + ("  # noqa: E501" if len(line) > 100 else "") + "\n"
+                   for line in lines)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ablation", action="store_true", help="also run the ablation")
@@ -104,11 +113,7 @@ def main(argv=None) -> None:
                         acts[key] = acts.get(key, 0) + n
             rows.append((label, what, n_div, per, changed, acts))
             print(f"{label}: {n_div} diverged {per}, noise-free changed {changed}, {acts}")
-        text = ["ABLATION = [\n"]
-        for row in rows:
-            text.append(f"    {row!r},\n")
-        text.append("]\n")
-        _pin("ABLATION", "".join(text))
+        _pin("ABLATION", ablation_text(rows))
     import importlib
 
     importlib.reload(matrix)

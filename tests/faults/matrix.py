@@ -297,18 +297,36 @@ NOISE_SIGMA_C = {
 #: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
 #: ``python research/noise_sweep.py --ablation``.
 # ABLATION:begin
-ABLATION = [
-    ('defaults (every check)', 'the install checks and the probation as shipped', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
-    ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them', 39, {0.0004: 5, 0.004: 11, 0.04: 23}, 0, {}),
-    ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on", 25, {0.0004: 5, 0.004: 5, 0.04: 15}, 6, {}),
-    ('without validation', 'output-error validation off', 22, {0.0004: 1, 0.004: 8, 0.04: 13}, 0, {'fallback': 72, 'rejected by pole/zero check': 5, 'rejected by current': 6}),
-    ('without current-model test', 'current-model loop test off', 16, {0.0004: 5, 0.004: 5, 0.04: 6}, 0, {'rejected by validation': 115, 'fallback': 11}),
-    ('without data test', 'identifier-data test off', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
-    ('without stability margin', 'margin 0 (plain < 1)', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
-    ('without probation (no fallback)', 'no fallback after installs', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0, {'rejected by validation': 115, 'rejected by current': 6}),
-    ('+ identified-model test (reject)', 'loop with the identified model must be stable', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 2, {'rejected by validation': 110, 'rejected by identified': 55, 'rejected by current': 11, 'fallback': 5}),
-    ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 3, {'rejected by gain margin': 101, 'rejected by validation': 115, 'rejected by current': 6, 'fallback': 5}),
-]
+ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 15,
+             {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
+            ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them',  # noqa: E501
+             39, {0.0004: 5, 0.004: 11, 0.04: 23}, 0, {}),
+            ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on",  # noqa: E501
+             25, {0.0004: 5, 0.004: 5, 0.04: 15}, 6, {}),
+            ('without validation', 'output-error validation off', 22, {0.0004: 1, 0.004: 8, 0.04: 13},  # noqa: E501
+             0, {'fallback': 72, 'rejected by current': 6, 'rejected by pole/zero check': 5}),
+            ('without current-model test', 'current-model loop test off', 16,
+             {0.0004: 5, 0.004: 5, 0.04: 6}, 0, {'fallback': 11, 'rejected by validation': 115}),
+            ('without data test', 'identifier-data test off', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
+            ('without stability margin', 'margin 0 (plain < 1)', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0,  # noqa: E501
+             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
+            ('without probation (no fallback)', 'no fallback after installs', 15,
+             {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+             {'rejected by current': 6, 'rejected by validation': 115}),
+            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 15,  # noqa: E501
+             {0.0004: 5, 0.004: 5, 0.04: 5}, 2,
+             {'fallback': 5,
+              'rejected by current': 11,
+              'rejected by identified': 55,
+              'rejected by validation': 110}),
+            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 15,
+             {0.0004: 5, 0.004: 5, 0.04: 5}, 3,
+             {'fallback': 5,
+              'rejected by current': 6,
+              'rejected by gain margin': 101,
+              'rejected by validation': 115})]
 # ABLATION:end
 
 
@@ -468,6 +486,15 @@ def noise_markdown() -> list:
                 acts.items())) or "—"
             lines.append(f"| {label} | {what} | {n} | " + " | ".join(
                 str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
+        lines += ["", "The output-error validation does the work: without it 22 cells diverge "
+                  "instead of 15 (the thesis's supervisor alone: 39), because the "
+                  "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
+                  "their modes would otherwise be installed. The current-model test saves one "
+                  "more cell at 4 %. The data test, the stability margin and the probation "
+                  "change no cell of this sweep (the probation's fallbacks catch what the "
+                  "validation lets through when it is off, and act in the fault matrix); the "
+                  "identified-model and gain-margin tests, when made to reject, change no cell "
+                  "and alter noise-free reproductions, so they are off (recorded only)."]
     return lines
 
 
