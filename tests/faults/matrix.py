@@ -491,8 +491,8 @@ def noise_markdown() -> list:
                   "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
                   "their modes would otherwise be installed. The current-model test saves one "
                   "more cell at 4 %. The data test, the stability margin and the probation "
-                  "change no cell of this sweep (the probation's fallbacks catch what the "
-                  "validation lets through when it is off, and act in the fault matrix); the "
+                  "change no cell of this sweep (the probation falls back 72 times when the "
+                  "validation is off, catching part of what it lets through); the "
                   "identified-model and gain-margin tests, when made to reject, change no cell "
                   "and alter noise-free reproductions, so they are off (recorded only)."]
     return lines
