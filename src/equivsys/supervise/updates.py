@@ -492,7 +492,8 @@ def incremental_model(identifier: IMLMS,
 
 
 def screen_update(comp: Compensator, model: ModalModel, cfg: SupervisorConfig, *,
-                  current: ModalModel | None = None, data=None,
+                  current: ModalModel | None = None,
+                  data: tuple[np.ndarray, np.ndarray] | None = None,
                   identified: ArmaModel | None = None, updates: int | None = None,
                   parameters: int | None = None, keep_current: bool = False,
                   gain_margin: bool = False) -> dict[str, Any]:
