@@ -51,6 +51,7 @@ from equivsys.controller.consistency import check_parts
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
+from equivsys.controller.probation import Probation
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.numerator import WindowState
@@ -201,12 +202,11 @@ class AdaptiveController:
         self._last_good = compensator
         self._last_good_model = model
         self._last_info: dict = {}
-        self._probation: dict | None = None  # the install on probation (see _start_probation)
         self._y_ref: tuple | None = None  # (|y|, |u|) references kept after a fallback
-        self._trace_fake = 0  # rows of the trace buffer skipped when draining (probation)
         self._no_window: WindowState | None = None
         self._cf = np.zeros(len(_CF))
         self._ci = np.zeros(len(_CI), dtype=np.int64)
+        self._probation = Probation(self._cf, self._ci)  # the last install's (see _install)
         self._last_pred = np.zeros(r)
         self._probe_u = np.zeros(m)
         cfg = self.cfg
@@ -327,7 +327,6 @@ class AdaptiveController:
             np.zeros(3))
         self._kernels = _k.kernels(self._state)
         self._holder = self._kernels.make_holder(self._state)
-        self._arm_trace()
 
     @property
     def compiled_state(self) -> _k.AdaptiveState:
@@ -355,11 +354,8 @@ class AdaptiveController:
     def limits(self) -> Limits:
         """``u_limit``, ``y_limit`` and ``loss_limit`` in force (given or derived:
         :mod:`equivsys.controller.limits`)."""
-        cf, p = self._cf, self._probation
-        if p is not None:  # the probation's tighter limits are not the controller's
-            return Limits(p["u_limit"], p["y_limit"], float(cf[_CF["loss_limit"]]))
-        return Limits(float(cf[_CF["u_limit"]]), float(cf[_CF["y_limit"]]),
-                      float(cf[_CF["loss_limit"]]))
+        u_lim, y_lim = self._probation.limits()  # a probation's tighter ones are not these
+        return Limits(u_lim, y_lim, float(self._cf[_CF["loss_limit"]]))
 
     #: A non-finite measurement is a skipped sample, not an error (the simulator's compiled
     #: loop hands it to :attr:`compiled_step`).
@@ -600,9 +596,9 @@ class AdaptiveController:
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",
                                 "rule": "failure detected (given)"})
-        if status & _k.TRACE_FULL and self._probation is not None and \
-                self._probation_tick(t, kk):
-            return u  # fell back: the decision of this tick no longer applies
+        if status & _k.FALLBACK:  # the probation's loss test failed (compiled step)
+            self._fallback(t, kk, self._probation.loss_rule())
+            return u  # the decision of this tick no longer applies
         if status & _k.DECIDE:
             self._act(int(self._ci[_CI["code"]]), t, kk)
         return u
@@ -611,21 +607,18 @@ class AdaptiveController:
         """Keep the decision-tick rows the compiled step wrote (one block per drain; only the
         last ``trace_limit`` rows are kept)."""
         n = int(self._ci[_CI["trace_n"]])
-        f0 = self._trace_fake
-        if n <= f0:
+        if n <= 0:
             return
         f = self.identifier
         model = (self.model, (f.n_beta, f.r, f.m)) if self.update_kind == "gamma" else None
-        self._trace_blocks.append((st.trace_t[f0:n].copy(), st.trace_s[f0:n].copy(),
-                                   st.trace_th[f0:n].copy(), f.p, model))
-        self._trace_pending += n - f0
+        self._trace_blocks.append((st.trace_t[:n].copy(), st.trace_s[:n].copy(),
+                                   st.trace_th[:n].copy(), f.p, model))
+        self._trace_pending += n
         limit = self._trace_rows["t"].maxlen
         while limit is not None and \
                 self._trace_pending - self._trace_blocks[0][0].shape[0] >= limit:
             self._trace_pending -= self._trace_blocks.popleft()[0].shape[0]
         self._ci[_CI["trace_n"]] = 0
-        self._trace_fake = 0
-        self._arm_trace()
 
     # -- known probe input --------------------------------------------------------------------
     def _probe_sample(self, pr: dict) -> None:
@@ -705,18 +698,11 @@ class AdaptiveController:
         cfg = self.cfg
         umax = float(np.max(np.abs(u)))
         ymax = float(np.max(np.abs(y)))
-        p = self._probation
-        if p is not None and not (cfg.protect and (umax >= p["u_limit"]
-                                                   or ymax > p["y_limit"])):
-            # the probation's limits, not a protective rule of the configuration
-            what, ratio, ref = (("|u|", cfg.fallback_u_ratio, p["u_ref"])
-                                if umax >= self._cf[_CF["u_limit"]] else
-                                ("|y|", cfg.fallback_y_ratio, p["y_ref"]))
-            self._fallback(t, kk, f"{what} = {umax if what == '|u|' else ymax:.3g} above "
-                                  f"{ratio:g} x the largest {what} before the install "
-                                  f"({ref:.3g})")
+        breach = self._probation.breach_rule(cfg, umax, ymax)
+        if breach is not None:  # the probation's limits, not a protective rule of the config
+            self._fallback(t, kk, breach)
             return u
-        self._end_probation()  # the protective rule replaces the compensator itself
+        self._probation.end()  # the protective rule replaces the compensator itself
         rule = (f"control saturation |u| = {umax:.3g}" if umax >= self.limits.u_limit
                 else f"output |y| = {ymax:.3g} beyond y_limit")
         if cfg.protect_action == "open-loop":
@@ -882,7 +868,7 @@ class AdaptiveController:
     def _install(self, new: Compensator, model: ModalModel | None, action: str,
                  st: SupervisorState) -> None:
         old = self.compensator
-        self._end_probation()  # a later install ends an earlier probation
+        self._probation.end()  # a later install ends an earlier probation
         ms = self.merit.compiled_state
         loss_ref = rms_value(ms.s, ms.c, int(ms.cfg[0]), MERIT_C)  # before the reset below
         sigma_i_prev = self._sigma_i_prev
@@ -911,95 +897,19 @@ class AdaptiveController:
         elif action == "remove-mode":
             self._modes_added -= 1
             self._restart_imlms()
-        self._start_probation(action, st.t, loss_ref, sigma_i_prev)
+        y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
+        self._probation.start(self.cfg, action, st.t, self.dt, loss_ref, sigma_i_prev,
+                              self._rho_prev, y_ref, u_ref)
         self._sync()
 
-    # -- probation and fallback (a failed install is undone) --------------------------------------
-    def _start_probation(self, action: str, t: float, loss_ref: float,
-                         sigma_i_prev: float) -> None:
-        """Put the install just made on probation (``[supervisor] probation_s``).
-
-        Until it ends, two measured tests can undo the install (:meth:`_fallback`): at every
-        sample, ``|y|`` above ``fallback_y_ratio`` times the largest ``|y|`` before the install
-        (the protective-rule check of section V-E.3, its limit set from the record); at every
-        decision instant, RMS(y_com - y) over the last decision interval above
-        ``fallback_loss_ratio`` times its value since the previous change (``loss_ref``).
-        """
-        cfg = self.cfg
-        span = cfg.probation_s
-        if span < 0:  # the wait before the next change (decision_code's rule)
-            span = cfg.rewait_s if cfg.rewait_s >= 0 else cfg.wait_s
-        if span <= 0 or cfg.logic == "none":
-            return
-        y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
-        y_lim = cfg.fallback_y_ratio * y_ref if y_ref > 0 else float("inf")
-        u_lim = cfg.fallback_u_ratio * u_ref if u_ref > 0 else float("inf")
-        self._probation = {"action": action, "t0": float(t), "k_end": int(round(t / self.dt))
-                           + max(1, int(round(span / self.dt))), "y_ref": float(y_ref),
-                           "u_ref": float(u_ref), "loss_ref": float(max(loss_ref, 1e-300)),
-                           "rho": float(self._rho_prev), "sigma_i_prev": float(sigma_i_prev),
-                           "s": 0.0, "c": 0,
-                           # the limits in force before (given or derived), restored after
-                           "u_limit": float(self._cf[_CF["u_limit"]]),
-                           "y_limit": float(self._cf[_CF["y_limit"]])}
-        self._cf[_CF["y_limit"]] = min(self._probation["y_limit"], y_lim)
-        self._cf[_CF["u_limit"]] = min(self._probation["u_limit"], u_lim)
-        self._ci[_CI["protect"]] = int(cfg.protect or np.isfinite(y_lim) or np.isfinite(u_lim))
-
-    def _end_probation(self) -> None:
-        """Back to the configured limits; the trace drains as usual again."""
-        p = self._probation
-        if p is None:
-            return
-        self._probation = None
-        self._cf[_CF["y_limit"]] = p["y_limit"]
-        self._cf[_CF["u_limit"]] = p["u_limit"]
-        self._ci[_CI["protect"]] = int(bool(self.cfg.protect))
-        if int(self._ci[_CI["trace_n"]]) == self._trace_fake:  # no rows pending
-            self._ci[_CI["trace_n"]] = 0
-            self._trace_fake = 0
-
-    def _arm_trace(self) -> None:
-        """During a probation, have the compiled step return at every decision instant: the
-        trace buffer is marked one row short of full (the marked rows are never drained)."""
-        if self._probation is None or int(self._ci[_CI["trace_n"]]) != 0:
-            return
-        cap = int(self._state.trace_t.shape[0])
-        self._trace_fake = cap - 1
-        self._ci[_CI["trace_n"]] = cap - 1
-
-    def _probation_tick(self, t: float, kk: int) -> bool:
-        """The decision-interval loss test of a probation; True when it fell back."""
-        p = self._probation
-        assert p is not None
-        ms = self.merit.compiled_state
-        w = int(ms.cfg[0])
-        if w > 0:  # a sliding window: its own RMS
-            loss = rms_value(ms.s, ms.c, w, MERIT_C)
-        else:
-            s, c = float(ms.s[MERIT_C]), int(ms.c[MERIT_C])
-            if c < p["c"]:  # the sums restarted (failure flag)
-                p["s"], p["c"] = 0.0, 0
-            dc = c - p["c"]
-            loss = float(np.sqrt(max(s - p["s"], 0.0) / dc)) if dc > 0 else 0.0
-            p["s"], p["c"] = s, c
-        if loss > self.cfg.fallback_loss_ratio * p["loss_ref"]:
-            self._fallback(t, kk, f"RMS(y_com - y) = {loss:.3g} over the last decision "
-                                  f"interval, above {self.cfg.fallback_loss_ratio:g} x "
-                                  f"{p['loss_ref']:.3g} before the install")
-            return True
-        if kk >= p["k_end"]:
-            self._end_probation()
-        return False
-
+    # -- fallback (a failed probation is undone: :mod:`equivsys.controller.probation`) --------
     def _fallback(self, t: float, kk: int, rule: str) -> None:
         """Undo the install on probation: the compensator and design model installed before
         it come back (the fig V-4 "remove the last mode", without waiting for sigma_I)."""
-        p = self._probation
+        p = self._probation.end()
         assert p is not None
-        self._end_probation()
         bad, good, model = self.compensator, self._last_good, self._last_good_model
-        action = p["action"]
+        action = p.action
         if action == "update-model" and self.update_kind == "realize":
             # another state space: the state that model fits to the recorded data
             rec = self._records()
@@ -1017,12 +927,12 @@ class AdaptiveController:
         good.reset(xh)
         self.compensator, self.model = good, model
         self._last_good, self._last_good_model = good, model
-        self.rho = p["rho"]
-        self._sigma_i_prev = p["sigma_i_prev"]
+        self.rho = p.rho
+        self._sigma_i_prev = p.sigma_i_prev
         self._open_loop = False
         self.changes += 1
         self._t_mod = t
-        self._y_ref = (p["y_ref"], p["u_ref"])  # the failed install's record is no reference
+        self._y_ref = (p.y_ref, p.u_ref)  # the failed install's record is no reference
         self.merit.reset()
         self._conv.reset()
         self._div.reset()
@@ -1034,7 +944,7 @@ class AdaptiveController:
             self._restart_imlms()
         self._sync()
         self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
-                            "action": f"{action} of t = {p['t0']:g} undone: the compensator "
+                            "action": f"{action} of t = {p.t0:g} undone: the compensator "
                                       f"before it is back", "order": int(good.n)})
 
     def _restart_imlms(self) -> None:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from equivsys.controller import step as _k
+from equivsys.controller.probation import ProbationRecord
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.lms import LmsSnapshot
 from equivsys.probe import probe_schedule
@@ -67,7 +68,7 @@ def controller_state(ctl: Any) -> dict[str, Any]:
         "probe": None if ctl.probe is None else plain(ctl.probe),
         "probe_on": bool(ctl._probe_on_py), "probe_done": bool(ctl._probe_done),
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
-        "probation": None if ctl._probation is None else plain(ctl._probation),
+        "probation": ctl._probation.saved(),
         "y_ref": None if ctl._y_ref is None else [float(v) for v in ctl._y_ref],
         "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
                      _index(ctl.events, ctl._protect_episode)],
@@ -219,11 +220,11 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     if len({len(v) for v in rows.values()}) > 1:
         raise ValueError("trace: its columns have different lengths")
     ctl._trace_rows = rows
-    ctl._probation = _probation(r)
+    ctl._probation.restore(_probation(r))
     if r.has("y_ref"):
         ref = r.array("y_ref", (2,))
         ctl._y_ref = (float(ref[0]), float(ref[1]))
-    ctl._sync()  # re-arms a probation's trace (AdaptiveController._arm_trace)
+    ctl._sync()
     return ctl
 
 
@@ -234,11 +235,8 @@ def _probation(r: Reader):
     p = r.sub("probation")
     action = p.str("action", ("redesign-regulator", "update-model", "add-mode",
                               "remove-mode"))
-    out = {"action": action, "k_end": p.int("k_end", 0), "c": p.int("c", 0)}
-    for key in ("t0", "y_ref", "u_ref", "loss_ref", "rho", "s", "u_limit", "y_limit"):
-        out[key] = p.float(key, 0.0, finite=key not in ("u_limit", "y_limit"))
-    out["sigma_i_prev"] = p.float("sigma_i_prev", finite=False)
-    return out
+    t0, y_ref, u_ref, rho = (p.float(key, 0.0) for key in ("t0", "y_ref", "u_ref", "rho"))
+    return ProbationRecord(action, t0, y_ref, u_ref, rho, p.float("sigma_i_prev", finite=False))
 
 
 def _probe(raw, m: int, dt: float):

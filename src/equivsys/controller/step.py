@@ -20,6 +20,7 @@ order of the sample exactly.
 
 from __future__ import annotations
 
+import math
 import types
 from typing import NamedTuple
 
@@ -44,7 +45,8 @@ from equivsys.identify.lms import LmsSnapshot, LmsState
 from equivsys.identify.numerator import WindowState, window_append
 from equivsys.supervise.checks import ConvState, DivState, conv_push, conv_rate, div_update
 from equivsys.supervise.config import decision_code
-from equivsys.supervise.merit import MeritState, merit_reset, rms_add, sigma_values
+from equivsys.supervise.merit import C as MERIT_C
+from equivsys.supervise.merit import MeritState, merit_reset, rms_add, rms_of, sigma_values
 
 __all__ = ["AdaptiveState", "adaptive_step", "adaptive_core", "adaptive_tail", "kernels",
            "STATUS", "CF", "CI"]
@@ -63,6 +65,7 @@ LOSS_PROTECT = 512  # loss of control by the loss rule (|y| >= loss_limit for lo
 SKIP_END = 1024     # an episode of extreme readings has ended (a decision interval without one)
 LOSS_GROWTH = 2048  # loss of control: the tracking error grew over consecutive windows
 BAD_COMMAND = 4096  # a non-finite command: nothing was done (the caller raises)
+FALLBACK = 8192     # the probation's loss test failed: Python undoes the install
 HOLD = protocol.HOLD  # with PENDING: the input is not final
 
 #: Readings beyond this magnitude are always extreme (their squares overflow float64 in the
@@ -73,25 +76,28 @@ Y_CEILING = 1e150
 STATUS = {SKIP_EVENT: "skip-event", REINIT: "reinit", PENDING: "pending", FLAGGED: "flagged",
           DECIDE: "decide", LOSS: "loss", STOPPED: "stopped", TRACE_FULL: "trace-full",
           BAD_U: "bad-u", LOSS_PROTECT: "loss-protect", SKIP_END: "skip-end",
-          LOSS_GROWTH: "loss-growth", BAD_COMMAND: "bad-command"}
+          LOSS_GROWTH: "loss-growth", BAD_COMMAND: "bad-command", FALLBACK: "fallback"}
 
 #: Slots of the float array ``cf``.
 CF = {name: i for i, name in enumerate((
     "dt", "ymax", "umax", "t_mod", "sigma_i_prev", "failure_at", "wait_s", "rewait_s", "goal",
     "max_changes", "sigma_i_max", "sigma_lms_conv", "g_i", "n_max", "u_limit", "y_limit",
-    "loss_limit", "y_extreme", "e_win", "c_win", "e_prev"))}
+    "loss_limit", "y_extreme", "e_win", "c_win", "e_prev", "prob_s", "prob_loss", "prob_ratio",
+    "prob_ref", "prob_ulim", "prob_ylim"))}
 #: Slots of the integer array ``ci``.
 CI = {name: i for i, name in enumerate((
     "k", "skipped", "skipping", "stopped", "armed", "changes", "modes_added", "every", "logic",
     "use_convergence", "protect", "loss_count", "loss_ticks", "open_loop", "has_window",
     "probe_on", "code", "has_pred", "trace_n", "decide_on", "skip_gap", "win_n", "grow",
-    "grow_windows"))}
+    "grow_windows", "prob_on", "prob_k_end", "prob_c", "prob_protect"))}
 
 (F_DT, F_YMAX, F_UMAX, F_TMOD, F_SIPREV, F_FAIL, F_WAIT, F_REWAIT, F_GOAL, F_MAXCH, F_SIMAX,
- F_SLCONV, F_GI, F_NMAX, F_ULIM, F_YLIM, F_LOSS, F_YEXT, F_EWIN, F_CWIN, F_EPREV) = range(len(CF))
+ F_SLCONV, F_GI, F_NMAX, F_ULIM, F_YLIM, F_LOSS, F_YEXT, F_EWIN, F_CWIN, F_EPREV, F_PROBS,
+ F_PROBLOSS, F_PROBRATIO, F_PROBREF, F_PROBULIM, F_PROBYLIM) = range(len(CF))
 (I_K, I_SKIPPED, I_SKIPPING, I_STOPPED, I_ARMED, I_CHANGES, I_MODES, I_EVERY, I_LOGIC,
  I_USECONV, I_PROTECT, I_LOSSCNT, I_LOSSTICKS, I_OPEN, I_HASWIN, I_PROBE, I_CODE, I_HASPRED,
- I_TRACEN, I_DECIDE, I_SKIPGAP, I_WINN, I_GROW, I_GROWWIN) = range(len(CI))
+ I_TRACEN, I_DECIDE, I_SKIPGAP, I_WINN, I_GROW, I_GROWWIN, I_PROB, I_PROBKEND, I_PROBC,
+ I_PROBPROT) = range(len(CI))
 
 
 class AdaptiveState(NamedTuple):
@@ -479,6 +485,41 @@ def _growth_check(cf, ci):
 
 
 @formula
+def _probation_check(cf, ci, ms_s, ms_c, w):
+    """A decision instant of a probation (:mod:`equivsys.controller.probation`): RMS(y_com - y)
+    over the last decision interval against ``prob_ratio`` times its value before the install
+    (:data:`FALLBACK` above it); at the probation's end, the limits in force before it return.
+    """
+    status = 0
+    if w > 0:  # a sliding window: its own RMS
+        loss = rms_of(ms_s[MERIT_C], ms_c[MERIT_C], w)
+    else:
+        s = ms_s[MERIT_C]
+        c = ms_c[MERIT_C]
+        if c < ci[I_PROBC]:  # the sums restarted (failure flag)
+            cf[F_PROBS] = 0.0
+            ci[I_PROBC] = 0
+        dc = c - ci[I_PROBC]
+        loss = 0.0
+        if dc > 0:
+            d = s - cf[F_PROBS]
+            if d < 0.0:
+                d = 0.0
+            loss = math.sqrt(d / dc)
+        cf[F_PROBS] = s
+        ci[I_PROBC] = c
+    cf[F_PROBLOSS] = loss
+    if loss > cf[F_PROBRATIO] * cf[F_PROBREF]:
+        status = FALLBACK
+    elif ci[I_K] >= ci[I_PROBKEND]:
+        ci[I_PROB] = 0
+        cf[F_YLIM] = cf[F_PROBYLIM]
+        cf[F_ULIM] = cf[F_PROBULIM]
+        ci[I_PROTECT] = ci[I_PROBPROT]
+    return status
+
+
+@formula
 def adaptive_tail(st):
     """The failure flag and the decision instant of the sample (module docstring), then
     ``k += 1``.
@@ -507,6 +548,8 @@ def adaptive_tail(st):
         status |= _growth_check(cf, ci)
         if ci[I_LOGIC] >= 0 and status & LOSS_GROWTH == 0:
             status |= _decision_instant(st, t)
+            if ci[I_PROB] != 0:
+                status |= _probation_check(cf, ci, ms_s, ms_c, ms_cfg[0])
     ci[I_K] += 1
     return status
 
@@ -627,7 +670,7 @@ def _entry_template(h, y, y_com, u, tail_only):
 
 
 #: Bump when the generated code changes (part of the generated module's name).
-VERSION = 2
+VERSION = 3
 _KERNELS: dict = {}
 
 
