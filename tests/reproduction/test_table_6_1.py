@@ -107,13 +107,21 @@ def test_converged_order_6_lms_lands_in_the_thesis_lms_3_slot(vals):
     least-squares fit of the 0-50 record (the point the filter converges to; here the true
     ARMA model, whose double pole at z = 1 the modal coordinates keep controllable) gives a
     loop between IMLMS-2 and exact-1, where the thesis puts LMS-3, and within .03 of the
-    thesis's .157. The scenario's 1000-sample LMS gets nowhere near this point."""
+    thesis's .157. The scenario's 1000-sample LMS gets nowhere near this point.
+
+    The supervisor here is chapter V's own (its install checks off, INSTALL_CHECKS_OFF): the
+    stability margin added to the install refuses this model (the double pole at z = 1 gives
+    a design-model loop of radius 0.9996, inside 1 but not 1 - 0.001 inside), and so does the
+    check against the current design model, while the thesis installs exactly this kind of
+    model to fill its LMS-3 slot (section VI-B). The reproduction asks what that install gives,
+    not whether the added checks would allow it."""
     import copy
     import warnings
 
     from equivsys.scenarios import load_scenario, run_scenario
     from equivsys.scenarios.build import build_simulation
     from equivsys.scenarios.loader import validate
+    from equivsys.supervise.config import INSTALL_CHECKS_OFF
 
     sc = load_scenario("spacecraft-lms-3")
     sim = build_simulation(sc, 1)
@@ -125,6 +133,7 @@ def test_converged_order_6_lms_lands_in_the_thesis_lms_3_slot(vals):
     data = copy.deepcopy(sc.data)
     data["identifier"].update(mu_alpha=0.0, mu_beta=0.0, alpha0=th[:n].tolist(),
                               beta0=th[n:].reshape(n, 1, 1).tolist())
+    data["supervisor"].update(INSTALL_CHECKS_OFF)  # the thesis's supervisor (docstring)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_scenario(validate(data, "lms-3-converged"))
