@@ -5,7 +5,8 @@ command amplitude, seeds 1 to 5, over the whole scenario (tests/faults/matrix.py
 the repository root:
 
 * ``python research/noise_sweep.py`` -- the sweep with the defaults; pins sigma_c of every cell
-  in ``NOISE_SIGMA_C`` of tests/faults/matrix.py and regenerates docs/faults.md.
+  in ``NOISE_SIGMA_C`` of tests/faults/matrix.py, the diverged cells (the summary's verdict)
+  in ``NOISE_DIVERGED``, and regenerates docs/faults.md.
 * ``python research/noise_sweep.py --ablation`` -- also the sweep with each check off in turn
   (and the thesis's supervisor alone), plus the noise-free reproductions under each setting;
   pins ``ABLATION`` and regenerates docs/faults.md.
@@ -92,6 +93,11 @@ def main(argv=None) -> None:
     lines.append("}\n")
     _pin("NOISE_SIGMA_C", "".join(lines))
     bad = {k: r["diverged"] for k, r in res.items() if r["diverged"]}
+    lines = ["NOISE_DIVERGED: dict = {\n"]
+    for k, why in bad.items():
+        lines.append(f"    {k!r}: {matrix.verdict_kind(why)!r},\n")
+    lines.append("}\n")
+    _pin("NOISE_DIVERGED", "".join(lines))
     print(f"sweep: {len(res)} cells, {len(bad)} diverged, {time.time() - t0:.0f} s")
     for k, why in bad.items():
         print("  diverged", k, why)

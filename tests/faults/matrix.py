@@ -1,17 +1,20 @@
 """The fault matrix: every adaptive built-in scenario x every fault, with the protective rules
 on, over a short horizon; and the noise sweep: every adaptive built-in scenario x white sensor
 noise at three levels x five seeds, over the whole scenario, protective rules as the scenario
-sets them. `FAULTS`, `OUTCOMES`, `NOISE_SIGMA_C` and `ABLATION` are what docs/faults.md is
-generated from (`python -m tests.faults.matrix > docs/faults.md`); `NOISE_SIGMA_C` and
-`ABLATION` are measured by `python research/noise_sweep.py`."""
+sets them. `FAULTS`, `OUTCOMES`, `NOISE_SIGMA_C`, `NOISE_DIVERGED` and `ABLATION` are what
+docs/faults.md is generated from (`python -m tests.faults.matrix > docs/faults.md`);
+`NOISE_SIGMA_C`, `NOISE_DIVERGED` and `ABLATION` are measured by `python
+research/noise_sweep.py`."""
 
 import copy
 
 import numpy as np
 
+from equivsys.controller.limits import EXTREME_FACTOR
 from equivsys.scenarios import load_scenario, validate
 from equivsys.scenarios.build import build_simulation
 from equivsys.scenarios.closed_loop import finish_closed_loop
+from equivsys.scenarios.verdict import divergence, verdict_y_limit
 
 SCENARIOS = ["helicopter-failure", "helicopter-failure-batch-ls", "spacecraft-model-building",
              "spacecraft-mimo", "spacecraft-lms-2", "spacecraft-lms-3",
@@ -153,18 +156,52 @@ OUTCOMES = {
 NOISE_FRACTIONS = (0.0004, 0.004, 0.04)
 NOISE_SEEDS = (1, 2, 3, 4, 5)
 
-#: Cells pinned as diverged, with the reason (every other cell must not diverge).
-NOISE_DIVERGED = {
-    ("spacecraft-mimo", f): (
+#: Why the cells of a scenario diverge (every cell not in NOISE_DIVERGED must not diverge).
+NOISE_DIVERGED_WHY = {
+    "spacecraft-mimo": (
         "the scenario's initial compensator (designed on the exact rigid body) is unstable on "
-        "the true plant (loop radius 1.0021 per sample): without adaptation |y| passes "
-        "y_limit near 110 s. Under noise the IMLMS's flexible modes are equation-error biased "
-        "(1.04 rad/s noise-free, 2.1-2.2 at 0.04 %, 18-19 at 0.4 %, 44-46 at 4 %) and fail the "
-        "output-error validation; the rigid-body loop is kept and drifts out slowly. A looser "
-        "validation (validate_ratio 0.95) accepts the 0.04 % modes, which hold the loop, but "
-        "then three spacecraft-model-building cells at 0.4 % pass y_limit: 13 diverged cells "
-        "instead of 15, so 0.8 is kept")
-    for f in NOISE_FRACTIONS}
+        "the true plant (loop radius 1.0021 per sample). Under noise the IMLMS's flexible "
+        "modes are equation-error biased (at the first decision, 1.04 rad/s noise-free, 2.1 at "
+        "0.04 %, 18 at 0.4 %, 46 at 4 %: the known denominator's second difference multiplies "
+        "the noise's variance by 6 and the 1 rad/s mode's power by (omega T)^2 = .0025) and "
+        "fail the output-error validation; the rigid-body loop is kept and drifts out, max "
+        "|y| 4.6 to 5.4 at 150 s against y_limit = 10 y_amp = 5, so a cell diverges or not "
+        "by where the drift stands when the run ends. Tried and not kept: a longer "
+        "identification before the first install (the bias grows with time: at 0.04 % the "
+        "identified frequency rises steadily from 0.9 to 3.3 rad/s over 130 s); an "
+        "output-error refit of the refused mode over the recorded window (it finds the true "
+        "1.00 rad/s at every noise level, but the compensator designed on the refit mode is "
+        "undone by the probation within 3 to 9 s and the runs then diverge further, max |y| "
+        "27 to 75; why that design fails was not found); a looser validation (0.95), which "
+        "accepts the biased 0.04 % modes but lets worse ones through elsewhere")}
+
+#: The cells whose record diverged, with the kind of the verdict's reason
+#: (:func:`verdict_kind`; research/noise_sweep.py pins it).
+# NOISE_DIVERGED:begin
+NOISE_DIVERGED: dict = {
+    ('spacecraft-mimo', 0.0004, 1): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 2): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 3): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 4): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 5): 'max |y|',
+    ('spacecraft-mimo', 0.004, 1): 'max |y|',
+    ('spacecraft-mimo', 0.004, 3): 'max |y|',
+    ('spacecraft-mimo', 0.004, 4): 'max |y|',
+    ('spacecraft-mimo', 0.004, 5): 'max |y|',
+    ('spacecraft-mimo', 0.04, 4): 'max |y|',
+    ('spacecraft-mimo', 0.04, 5): 'max |y|',
+}
+# NOISE_DIVERGED:end
+
+
+def verdict_kind(why: str | None) -> str | None:
+    """The kind of a divergence reason of :func:`equivsys.scenarios.verdict.divergence`."""
+    if why is None:
+        return None
+    for kind in ("loss of control", "max |y|", "the tracking error"):
+        if why.startswith(kind):
+            return kind
+    raise ValueError(f"unknown divergence reason: {why!r}")
 
 
 #: sigma_c of every cell with the defaults (research/noise_sweep.py pins it).
@@ -297,45 +334,37 @@ NOISE_SIGMA_C = {
 #: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
 #: ``python research/noise_sweep.py --ablation``.
 # ABLATION:begin
-ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 15,
-             {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
              {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
             ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them',  # noqa: E501
-             39, {0.0004: 5, 0.004: 11, 0.04: 23}, 0, {}),
+             37, {0.0004: 5, 0.004: 10, 0.04: 22}, 0, {}),
             ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on",  # noqa: E501
-             25, {0.0004: 5, 0.004: 5, 0.04: 15}, 6, {}),
-            ('without validation', 'output-error validation off', 22, {0.0004: 1, 0.004: 8, 0.04: 13},  # noqa: E501
+             21, {0.0004: 5, 0.004: 4, 0.04: 12}, 6, {}),
+            ('without validation', 'output-error validation off', 13, {0.0004: 0, 0.004: 5, 0.04: 8},  # noqa: E501
              0, {'fallback': 72, 'rejected by current': 6, 'rejected by pole/zero check': 5}),
-            ('without current-model test', 'current-model loop test off', 16,
-             {0.0004: 5, 0.004: 5, 0.04: 6}, 0, {'fallback': 11, 'rejected by validation': 115}),
-            ('without data test', 'identifier-data test off', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+            ('without current-model test', 'current-model loop test off', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 11, 'rejected by validation': 115}),
+            ('without data test', 'identifier-data test off', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
              {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
-            ('without stability margin', 'margin 0 (plain < 1)', 15, {0.0004: 5, 0.004: 5, 0.04: 5}, 0,  # noqa: E501
+            ('without stability margin', 'margin 0 (plain < 1)', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,  # noqa: E501
              {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
-            ('without probation (no fallback)', 'no fallback after installs', 15,
-             {0.0004: 5, 0.004: 5, 0.04: 5}, 0,
+            ('without probation (no fallback)', 'no fallback after installs', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
              {'rejected by current': 6, 'rejected by validation': 115}),
-            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 15,  # noqa: E501
-             {0.0004: 5, 0.004: 5, 0.04: 5}, 2,
+            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 11,  # noqa: E501
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 2,
              {'fallback': 5,
               'rejected by current': 11,
               'rejected by identified': 55,
               'rejected by validation': 110}),
-            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 15,
-             {0.0004: 5, 0.004: 5, 0.04: 5}, 3,
+            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 3,
              {'fallback': 5,
               'rejected by current': 6,
               'rejected by gain margin': 101,
               'rejected by validation': 115})]
 # ABLATION:end
-
-
-def noise_y_limit(scenario_data) -> float:
-    """y_limit of the diverged-record test: the scenario's own, else 4 y_amp (twice the
-    peak-to-peak range of the pulse command, which spans -y_amp..y_amp; the protective
-    y_limit of the fault rows)."""
-    own = scenario_data.get("supervisor", {}).get("y_limit")
-    return float(own) if own is not None else 4.0 * scenario_data["command"]["y_amp"]
 
 
 def noise_data(name: str, fraction: float, supervisor=None) -> dict:
@@ -348,31 +377,13 @@ def noise_data(name: str, fraction: float, supervisor=None) -> dict:
     return d
 
 
-def diverged_reasons(rec, events, y_limit: float, window: int) -> list:
-    """Why a record counts as diverged (empty: it did not): a loss-of-control event, max |y|
-    above ``y_limit``, or RMS(y_com - y) over the last decision window above 2 x that of the
-    window before (``window`` samples each)."""
-    out = []
-    if any(e["kind"] == "loss-of-control" for e in events):
-        out.append("loss-of-control event")
-    ymax = float(np.max(np.abs(rec.y))) if rec.y.size else float("nan")
-    if not ymax <= y_limit:
-        out.append(f"max |y| = {ymax:.3g} > y_limit {y_limit:g}")
-    e = rec.y_com - rec.y
-    if e.shape[0] >= 2 * window:
-        last = np.sqrt(np.mean(np.sum(e[-window:] ** 2, axis=1)))
-        before = np.sqrt(np.mean(np.sum(e[-2 * window:-window] ** 2, axis=1)))
-        if not last <= 2.0 * before:
-            out.append(f"RMS(y_com - y) over the last window {last:.3g} > 2 x {before:.3g}")
-    else:
-        out.append("record shorter than two decision windows")
-    return out
-
-
 def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
     """One cell of the noise sweep: the whole scenario with sensor noise, protective rules as
     the scenario sets them (off in the reproductions). Returns sigma_c (the scenario's own
-    normalization, whole run), max |y|, the divergence reasons and the supervisor's actions."""
+    normalization, whole run), max |y|, the summary's verdict (``diverged``: the reason of
+    :func:`equivsys.scenarios.verdict.divergence`, None when the record is stable), that verdict
+    recomputed here from the record and the controller's limits (``recomputed``), and the
+    supervisor's actions."""
     import warnings
 
     d = noise_data(name, fraction, supervisor)
@@ -382,8 +393,11 @@ def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
         warnings.simplefilter("ignore")  # overflow in a diverged record's metrics
         sim.run()
         rec, ctl, metrics = finish_closed_loop(sc, sim)
-    window = max(1, int(round(d["supervisor"].get("decision_interval_s", 1.0)
-                              * d["sampling"]["rate_hz"])))
+    lim = ctl.limits
+    window = max(1, int(round(ctl.cfg.decision_interval_s / ctl.dt)))
+    recomputed = divergence(rec.y, rec.y_com, rec.events,
+                            verdict_y_limit(lim.y_limit, d["command"]["y_amp"]), window,
+                            EXTREME_FACTOR * lim.loss_limit)
     counts: dict = {}
     for e in ctl.events:
         counts[e["kind"]] = counts.get(e["kind"], 0) + 1
@@ -393,7 +407,7 @@ def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
                 counts[key] = counts.get(key, 0) + 1
     return {"sigma_c": float(metrics["sigma_c"]), "max_y": float(np.max(np.abs(rec.y))),
             "closed_loop_stable": bool(metrics["closed_loop_stable"]),
-            "diverged": diverged_reasons(rec, ctl.events, noise_y_limit(d), window),
+            "diverged": metrics["divergence"], "recomputed": recomputed,
             "events": counts, "u": rec.u.copy(),
             "event_times": [(e["kind"], float(e["t"])) for e in ctl.events]}
 
@@ -444,9 +458,12 @@ def noise_markdown() -> list:
              "`tests/faults/test_fault_matrix.py` runs every cell and asserts that it does not "
              "diverge (the cells listed below excepted) and that its sigma_c is the one "
              "pinned here. A record is diverged when it has a loss-of-control event, or max "
-             "|y| above y_limit (the scenario's own; none of them sets one, so 4 y_amp: twice "
-             "the peak-to-peak range of the pulse command), or RMS(y_com - y) over the last "
-             "decision interval above 2 x that of the interval before. The table gives "
+             "|y| above y_limit (the controller's; where that is infinite, as in every "
+             "scenario here, the derived default 10 y_amp), or RMS(y_com - y) over the last "
+             "decision interval above 2 x that of the interval before and above the "
+             "command's: the verdict behind `closed_loop_stable` in summary.json "
+             "(`equivsys.scenarios.verdict`, docs/reliability.md), recomputed here from "
+             "each record. The table gives "
              "sigma_c of the whole run in the scenario's normalization (`[merit]`); measured "
              "by `python research/noise_sweep.py`.", "",
              "| scenario | noise | " + " | ".join(f"seed {s}" for s in NOISE_SEEDS) + " |",
@@ -457,18 +474,18 @@ def noise_markdown() -> list:
             for seed in NOISE_SEEDS:
                 v = NOISE_SIGMA_C.get((name, f, seed))
                 cells.append("—" if v is None else f"{v:.4g}")
-            mark = " (diverges)" if (name, f) in NOISE_DIVERGED else ""
+            div = [str(seed) for seed in NOISE_SEEDS if (name, f, seed) in NOISE_DIVERGED]
+            mark = f" (diverges: seed {', '.join(div)})" if div else ""
             lines.append(f"| {name} | {100 * f:g} %{mark} | " + " | ".join(cells) + " |")
     if NOISE_DIVERGED:
-        lines += ["", "Cells pinned as diverged:", ""]
-        seen: set = set()
-        for (name, _f), why in NOISE_DIVERGED.items():
-            if (name, why) in seen:
-                continue
-            seen.add((name, why))
-            fs = ", ".join(f"{100 * g:g} %" for (n2, g), w2 in NOISE_DIVERGED.items()
-                           if n2 == name and w2 == why)
-            lines.append(f"- `{name}` at {fs}: {why}.")
+        lines += ["", "Cells that diverge:", ""]
+        for name, why in NOISE_DIVERGED_WHY.items():
+            cells = [(f, seed, kind) for (n2, f, seed), kind in NOISE_DIVERGED.items()
+                     if n2 == name]
+            if cells:
+                lines.append(f"- `{name}`, {len(cells)} cells ("
+                             + ", ".join(sorted({k for _, _, k in cells}))
+                             + f"): {why}.")
     if ABLATION:
         lines += ["", "### Which check does the work", "",
                   "The sweep again with one setting changed at a time (`python "
@@ -486,15 +503,17 @@ def noise_markdown() -> list:
                 acts.items())) or "—"
             lines.append(f"| {label} | {what} | {n} | " + " | ".join(
                 str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
-        lines += ["", "The output-error validation does the work: without it 22 cells diverge "
-                  "instead of 15 (the thesis's supervisor alone: 39), because the "
+        lines += ["", "The output-error validation does the work: without it 13 cells diverge "
+                  "instead of 11 (the thesis's supervisor alone: 37), because the "
                   "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
-                  "their modes would otherwise be installed. The current-model test saves one "
-                  "more cell at 4 %. The data test, the stability margin and the probation "
-                  "change no cell of this sweep (the probation falls back 72 times when the "
-                  "validation is off, catching part of what it lets through); the "
-                  "identified-model and gain-margin tests, when made to reject, change no cell "
-                  "and alter noise-free reproductions, so they are off (recorded only)."]
+                  "their modes would otherwise be installed: 13 cells at 0.4 % and 4 % instead "
+                  "of 6. At 0.04 % it costs the 5 spacecraft-mimo cells, whose biased modes, "
+                  "installed, hold that loop. The current-model test, the data test, the "
+                  "stability margin and the probation change no cell of this sweep (the "
+                  "probation falls back 72 times when the validation is off, catching part of "
+                  "what it lets through); the identified-model and gain-margin tests, when made "
+                  "to reject, change no cell and alter noise-free reproductions, so they are "
+                  "off (recorded only)."]
     return lines
 
 

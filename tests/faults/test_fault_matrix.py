@@ -9,20 +9,22 @@ import pytest
 from equivsys.scenarios import load_scenario, validate
 from equivsys.scenarios.build import build_simulation
 from equivsys.scenarios.closed_loop import finish_closed_loop
+from equivsys.scenarios.verdict import divergence
 
 from .matrix import (
     FAULTS,
     HORIZON_S,
     NOISE_DIVERGED,
+    NOISE_DIVERGED_WHY,
     NOISE_FRACTIONS,
     NOISE_SIGMA_C,
     OUTCOMES,
     SCENARIOS,
-    diverged_reasons,
     markdown,
     noise_data,
     noise_run,
     protection,
+    verdict_kind,
 )
 
 
@@ -94,17 +96,20 @@ TEST_SEEDS = (1, 3)
 def test_noise_sweep(name, fraction):
     """White sensor noise at 0.04 %, 0.4 % and 4 % of y_amp over the whole scenario: the
     record does not diverge (a loss-of-control event, max |y| above y_limit, or RMS(y_com - y)
-    of the last decision interval above twice the one before, each computed here from the
-    record), except the cells pinned in NOISE_DIVERGED; the summary never reports a diverged
-    record as stable; and sigma_c is the pinned one."""
+    of the last decision interval above twice the one before and above the command's: the one
+    verdict, equivsys.scenarios.verdict.divergence, with the controller's y_limit or, where
+    that is infinite, 10 y_amp), except the cells pinned in NOISE_DIVERGED; the summary's
+    closed_loop_stable and divergence are that verdict recomputed from the record (so a
+    diverged record is never reported stable); and sigma_c is the pinned one. The pinned
+    cells carry the kind of the verdict's reason, and their scenario the explanation."""
     for seed in TEST_SEEDS:
         r = noise_run(name, fraction, seed)
-        if (name, fraction) in NOISE_DIVERGED:
-            assert r["diverged"], (name, fraction, seed, "diverges no more: unpin it")
-        else:
-            assert not r["diverged"], (name, fraction, seed, r["diverged"])
-        if r["diverged"]:
-            assert not r["closed_loop_stable"], (name, fraction, seed, r["diverged"])
+        assert r["diverged"] == r["recomputed"], (name, fraction, seed)
+        assert r["closed_loop_stable"] == (r["recomputed"] is None), (name, fraction, seed)
+        pinned = NOISE_DIVERGED.get((name, fraction, seed))
+        assert verdict_kind(r["diverged"]) == pinned, (name, fraction, seed, r["diverged"])
+        if pinned is not None:
+            assert name in NOISE_DIVERGED_WHY, name
         assert r["sigma_c"] == pytest.approx(NOISE_SIGMA_C[(name, fraction, seed)],
                                              rel=1e-9, abs=1e-12)
 
@@ -124,7 +129,8 @@ def test_finding_1_noisy_model_building_stays_bounded():
     rec, ctl, metrics = finish_closed_loop(sc, sim)
     y_amp = d["command"]["y_amp"]
     window = int(round(d["supervisor"]["decision_interval_s"] * d["sampling"]["rate_hz"]))
-    assert not diverged_reasons(rec, ctl.events, 4 * y_amp, window)
+    # the one verdict, with a y_limit of 4 y_amp (tighter than the default 10 y_amp)
+    assert divergence(rec.y, rec.y_com, rec.events, 4 * y_amp, window) is None
     assert float(np.max(np.abs(rec.y))) < 4 * y_amp
     assert metrics["closed_loop_stable"]
     for block in ctl.model.blocks:

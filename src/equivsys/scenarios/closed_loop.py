@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from equivsys.controller.limits import EXTREME_FACTOR, Y_FACTOR
+from equivsys.controller.limits import EXTREME_FACTOR
 from equivsys.design import Compensator
 from equivsys.models import StateSpace, discretize
 from equivsys.scenarios.build import build_simulation, continuous_plant, sample_period
 from equivsys.scenarios.loader import Scenario, option
-from equivsys.scenarios.verdict import divergence
+from equivsys.scenarios.verdict import divergence, verdict_y_limit
 from equivsys.sim.loop import Record, Simulation
 
 __all__ = ["closed_loop_poles", "damping", "finish_closed_loop", "run_closed_loop", "score"]
@@ -183,8 +183,7 @@ def score(scenario: Scenario, rec: Record, comp: Compensator, ss: StateSpace, dt
         (:func:`~equivsys.scenarios.verdict.divergence`, the reason in ``divergence``);
         ``final_loop_stable`` that of the last compensator's poles with the plant.
     """
-    if y_limit is None or not np.isfinite(y_limit):
-        y_limit = Y_FACTOR * y_amp
+    y_limit = verdict_y_limit(y_limit, y_amp)
     if window_s is None:
         window_s = float(scenario.data.get("supervisor", {}).get("decision_interval_s", 1.0))
     window = max(1, int(round(float(window_s) / dt)))

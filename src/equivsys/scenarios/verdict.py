@@ -13,13 +13,47 @@ A record has **diverged** when
 
 A **stable record** is one that has not diverged. This judges what happened -- the loop as the
 measurements show it -- not the design model's poles (those are ``final_loop_stable``).
+
+``y_limit`` is the controller's (given, or derived with the protective rules on); where that is
+infinite (the protective rules off and no ``y_limit`` given, as in the thesis reproductions) the
+verdict uses the derived default ``Y_FACTOR * y_amp`` of :mod:`equivsys.controller.limits`
+(:func:`verdict_y_limit`). Every verdict -- ``closed_loop_stable`` of a summary, the noise sweep
+of docs/faults.md -- is this one function with these limits.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["divergence"]
+from equivsys.controller.limits import Y_FACTOR
+
+__all__ = ["divergence", "verdict_y_limit"]
+
+
+def verdict_y_limit(y_limit: float | None, y_amp: float) -> float:
+    """The ``y_limit`` a record is judged by: the controller's when finite, else the derived
+    default ``Y_FACTOR * y_amp`` (module docstring).
+
+    Parameters
+    ----------
+    y_limit : float or None
+        The controller's ``y_limit`` (inf or None: none in force).
+    y_amp : float
+        Command amplitude (> 0; the units of ``y``).
+
+    Returns
+    -------
+    float
+        The limit (units of ``y``).
+
+    Examples
+    --------
+    >>> verdict_y_limit(np.inf, 0.5), verdict_y_limit(2.0, 0.5)
+    (5.0, 2.0)
+    """
+    if y_limit is None or not np.isfinite(y_limit):
+        return float(Y_FACTOR * y_amp)
+    return float(y_limit)
 
 
 def divergence(y, y_com, events, y_limit: float, window: int,
