@@ -160,3 +160,23 @@ def test_ctrl_c_leaves_a_checkpoint(tmp_path):
     assert 900 < info.value.k < 1000
     res = resume_run(tmp_path)
     assert np.array_equal(res.record.u, run_scenario(sc).record.u)
+
+
+def test_resume_during_a_probation_is_bit_identical(tmp_path):
+    """The probation after an install (equivsys.controller.probation) lives partly in the
+    compiled step's arrays (its loss test, its end, its tightened limits): a checkpoint taken
+    while it runs resumes it exactly. spacecraft-model-building adds a mode at 50 s (sample
+    1000); samples 1010 and 1190 lie inside its probation."""
+    from equivsys.controller.probation import probation_span
+
+    horizon = 1400
+    ref, ref_ctl = drive("spacecraft-model-building", horizon=horizon)
+    adds = [e for e in ref_ctl.events if e["kind"] == "add-mode"]
+    assert adds and adds[0]["t"] == pytest.approx(50.0)
+    span = probation_span(ref_ctl.cfg)
+    for stop in (1010, 1190):
+        assert 0 < stop * ref_ctl.dt - adds[0]["t"] < span
+        got, ctl = drive("spacecraft-model-building", stop=stop, tmp=tmp_path, horizon=horizon)
+        assert np.array_equal(got, ref), stop
+        assert [e["kind"] for e in ctl.events] == [e["kind"] for e in ref_ctl.events]
+        assert ctl.limits == ref_ctl.limits
