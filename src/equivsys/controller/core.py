@@ -51,7 +51,7 @@ from equivsys.controller.consistency import check_parts
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
-from equivsys.controller.probation import Probation
+from equivsys.controller.probation import Probation, fallback_estimate
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.numerator import WindowState
@@ -60,7 +60,7 @@ from equivsys.probe import probe_schedule, probe_value
 from equivsys.state import Reader, load_state, register, save_state
 from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
-from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor, simulation_error
+from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
 from equivsys.supervise.config import RULES, SupervisorConfig, SupervisorState
 from equivsys.supervise.merit import C as MERIT_C
 from equivsys.supervise.merit import MeritTracker, rms_value
@@ -910,21 +910,10 @@ class AdaptiveController:
         assert p is not None
         bad, good, model = self.compensator, self._last_good, self._last_good_model
         action = p.action
-        if action == "update-model" and self.update_kind == "realize":
-            # another state space: the state that model fits to the recorded data
-            rec = self._records()
-            xh = np.zeros(good.n)
-            seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
-            if rec is not None and rec[0].shape[0] >= seg:
-                try:
-                    xh = simulation_error(*model.assemble(), rec[0], rec[1], seg).state
-                except (ValueError, np.linalg.LinAlgError):
-                    pass
-        elif good.n <= bad.n:  # the retained estimates (blocks appended, or same model)
-            xh = bad.xh[: good.n]
-        else:
-            xh = np.concatenate([bad.xh, np.zeros(good.n - bad.n)])
-        good.reset(xh)
+        seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
+        good.reset(fallback_estimate(bad.xh, model, self._records(), seg,
+                                     new_space=action == "update-model"
+                                     and self.update_kind == "realize"))
         self.compensator, self.model = good, model
         self._last_good, self._last_good_model = good, model
         self.rho = p.rho
@@ -944,8 +933,7 @@ class AdaptiveController:
             self._restart_imlms()
         self._sync()
         self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
-                            "action": f"{action} of t = {p.t0:g} undone: the compensator "
-                                      f"before it is back", "order": int(good.n)})
+                            "action": p.undone(), "order": int(good.n)})
 
     def _restart_imlms(self) -> None:
         """A new IMLMS stage over the updated model (:func:`~.supervise.stages.next_stage`)."""

@@ -24,9 +24,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from equivsys.controller import step as _k
+from equivsys.supervise.assembly import ModalModel
+from equivsys.supervise.checks import simulation_error
 from equivsys.supervise.config import SupervisorConfig
 
-__all__ = ["Probation", "ProbationRecord", "probation_span"]
+__all__ = ["Probation", "ProbationRecord", "probation_span", "fallback_estimate"]
 
 _CF, _CI = _k.CF, _k.CI
 
@@ -62,6 +64,16 @@ class ProbationRecord:
     rho: float
     sigma_i_prev: float
 
+    def undone(self) -> str:
+        """The ``action`` text of the ``fallback`` event that undoes this install.
+
+        Returns
+        -------
+        str
+            E.g. ``"add-mode of t = 50 undone: the compensator before it is back"``.
+        """
+        return f"{self.action} of t = {self.t0:g} undone: the compensator before it is back"
+
 
 def probation_span(cfg: SupervisorConfig) -> float:
     """How long an install stays on probation (s): ``probation_s``, or, when negative, the wait
@@ -86,6 +98,54 @@ def probation_span(cfg: SupervisorConfig) -> float:
     if span < 0:
         span = cfg.rewait_s if cfg.rewait_s >= 0 else cfg.wait_s
     return float(span)
+
+
+def fallback_estimate(xh_bad: np.ndarray, model: ModalModel, records: tuple | None, seg: int,
+                      *, new_space: bool) -> np.ndarray:
+    """The state estimate the compensator put back by a fallback starts from.
+
+    The estimates the undone compensator retained (its first ``model.n`` entries, zeros for
+    blocks it did not have); or, when the undone install was a whole model realized in another
+    state space (``new_space``; a realization of chapter IV is defined only up to a change of
+    coordinates), the state ``model`` fits to the recorded window, zeros when it cannot.
+
+    Parameters
+    ----------
+    xh_bad : ndarray, shape (n_bad,)
+        The undone compensator's estimate.
+    model : ModalModel
+        The design model coming back.
+    records : tuple of ndarray or None
+        The window's ``(Y, U)`` (oldest first).
+    seg : int
+        Samples of the simulation-error segment (``validate_segment_s / dt``).
+    new_space : bool
+        Whether the undone install changed the state space (a whole-model realization).
+
+    Returns
+    -------
+    ndarray, shape (model.n,)
+        The estimate.
+
+    Examples
+    --------
+    >>> from equivsys.supervise.assembly import Block
+    >>> mm = ModalModel([Block(np.eye(1), np.ones((1, 1)), np.ones((1, 1)))], 0.1)
+    >>> fallback_estimate(np.array([0.5, 2.0]), mm, None, 10, new_space=False).tolist()
+    [0.5]
+    """
+    n = model.n
+    if new_space:
+        xh = np.zeros(n)
+        if records is not None and records[0].shape[0] >= seg:
+            try:
+                xh = simulation_error(*model.assemble(), records[0], records[1], seg).state
+            except (ValueError, np.linalg.LinAlgError):
+                pass
+        return xh
+    if n <= xh_bad.size:  # the retained estimates (blocks appended, or same model)
+        return xh_bad[:n]
+    return np.concatenate([xh_bad, np.zeros(n - xh_bad.size)])
 
 
 class Probation:
