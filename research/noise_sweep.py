@@ -41,6 +41,8 @@ CONFIGS = {
         dict(INSTALL_CHECKS_OFF, pole_zero="reject", use_convergence=True),
         "the thesis's own tools, all switched on"),
     "without validation": ({"validate_ratio": 1e9}, "output-error validation off"),
+    "looser validation (0.95)": ({"validate_ratio": 0.95},
+                                 "new model's output error below 0.95 x the current's"),
     "without current-model test": ({"current_tol": 1e9}, "current-model loop test off"),
     "without data test": ({"min_updates_per_parameter": 0.0}, "identifier-data test off"),
     "without stability margin": ({"stability_margin": 0.0}, "margin 0 (plain < 1)"),

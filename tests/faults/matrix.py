@@ -172,8 +172,10 @@ NOISE_DIVERGED_WHY = {
         "output-error refit of the refused mode over the recorded window (it finds the true "
         "1.00 rad/s at every noise level, but the compensator designed on the refit mode is "
         "undone by the probation within 3 to 9 s and the runs then diverge further, max |y| "
-        "27 to 75; why that design fails was not found); a looser validation (0.95), which "
-        "accepts the biased 0.04 % modes but lets worse ones through elsewhere")}
+        "27 to 75; why that design fails was not found); a looser validation (0.95, the "
+        "ablation below), which accepts the biased 0.04 % modes and holds those 5 cells "
+        "(max |y| 0.80, as noise-free) but installs worse modes in spacecraft-model-building "
+        "at 0.4 % (max |y| 2.0 to 2.6 instead of 0.62, sigma_c 1.6 to 2.1 times larger)")}
 
 #: The cells whose record diverged, with the kind of the verdict's reason
 #: (:func:`verdict_kind`; research/noise_sweep.py pins it).
@@ -343,6 +345,9 @@ ABLATION = [('defaults (every check)', 'the install checks and the probation as 
              21, {0.0004: 5, 0.004: 4, 0.04: 12}, 6, {}),
             ('without validation', 'output-error validation off', 13, {0.0004: 0, 0.004: 5, 0.04: 8},  # noqa: E501
              0, {'fallback': 72, 'rejected by current': 6, 'rejected by pole/zero check': 5}),
+            ('looser validation (0.95)', "new model's output error below 0.95 x the current's", 6,
+             {0.0004: 0, 0.004: 4, 0.04: 2}, 0,
+             {'fallback': 15, 'rejected by current': 6, 'rejected by validation': 100}),
             ('without current-model test', 'current-model loop test off', 11,
              {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 11, 'rejected by validation': 115}),
             ('without data test', 'identifier-data test off', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
@@ -508,8 +513,11 @@ def noise_markdown() -> list:
                   "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
                   "their modes would otherwise be installed: 13 cells at 0.4 % and 4 % instead "
                   "of 6. At 0.04 % it costs the 5 spacecraft-mimo cells, whose biased modes, "
-                  "installed, hold that loop. The current-model test, the data test, the "
-                  "stability margin and the probation change no cell of this sweep (the "
+                  "installed, hold that loop; with 0.95 instead of 0.8 those 5 hold and no "
+                  "other scenario diverges, at the price of larger excursions in "
+                  "spacecraft-model-building at 0.4 % (the exception above), so 0.8 is kept. "
+                  "The current-model test, the data test, the stability margin and the "
+                  "probation change no cell of this sweep (the "
                   "probation falls back 72 times when the validation is off, catching part of "
                   "what it lets through); the identified-model and gain-margin tests, when made "
                   "to reject, change no cell and alter noise-free reproductions, so they are "
