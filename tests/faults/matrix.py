@@ -115,6 +115,8 @@ OUTCOMES = {
     ('spacecraft-mimo', 'actuator sign flip'): 'loss of control',
     ('spacecraft-mimo', 'plant parameter jump'): 'finished',
     ('spacecraft-mimo', 'scaling off by 1e3'): 'loss of control',
+    # LMS-2/3 re-pinned: the LMS starts at the rigid-body model (Table 6.1 recalibration,
+    # research/recalibrate_table_6_1.py stage C2); bias step and parameter jump now finish
     ('spacecraft-lms-2', 'sensor dropout'): 'finished',
     ('spacecraft-lms-2', 'stuck sensor'): 'loss of control',
     ('spacecraft-lms-2', 'spike 1e6'): 'finished',
@@ -269,36 +271,36 @@ NOISE_SIGMA_C = {
     ('spacecraft-mimo', 0.04, 3): 1.2610284421855793,
     ('spacecraft-mimo', 0.04, 4): 1.5215085848086014,
     ('spacecraft-mimo', 0.04, 5): 1.4871412043983157,
-    ('spacecraft-lms-2', 0.0004, 1): 0.21471937555658346,
-    ('spacecraft-lms-2', 0.0004, 2): 0.21833675582914927,
-    ('spacecraft-lms-2', 0.0004, 3): 0.21705030489700466,
-    ('spacecraft-lms-2', 0.0004, 4): 0.21801382507520525,
-    ('spacecraft-lms-2', 0.0004, 5): 0.21925247065931447,
-    ('spacecraft-lms-2', 0.004, 1): 0.214503520348576,
-    ('spacecraft-lms-2', 0.004, 2): 0.2204358423537456,
-    ('spacecraft-lms-2', 0.004, 3): 0.2320364397082043,
-    ('spacecraft-lms-2', 0.004, 4): 0.17978757302030188,
-    ('spacecraft-lms-2', 0.004, 5): 0.24949527586360878,
-    ('spacecraft-lms-2', 0.04, 1): 0.18117265552321132,
+    ('spacecraft-lms-2', 0.0004, 1): 0.17975436648048262,
+    ('spacecraft-lms-2', 0.0004, 2): 0.17956839503022268,
+    ('spacecraft-lms-2', 0.0004, 3): 0.17927545010102539,
+    ('spacecraft-lms-2', 0.0004, 4): 0.17953911056294514,
+    ('spacecraft-lms-2', 0.0004, 5): 0.1794945027214156,
+    ('spacecraft-lms-2', 0.004, 1): 0.1813290582640264,
+    ('spacecraft-lms-2', 0.004, 2): 0.179667690202641,
+    ('spacecraft-lms-2', 0.004, 3): 0.176475861355852,
+    ('spacecraft-lms-2', 0.004, 4): 0.1794084329823744,
+    ('spacecraft-lms-2', 0.004, 5): 0.17886547011725168,
+    ('spacecraft-lms-2', 0.04, 1): 0.24495032512511303,
     ('spacecraft-lms-2', 0.04, 2): 0.18176966901780103,
     ('spacecraft-lms-2', 0.04, 3): 0.1816648506954418,
     ('spacecraft-lms-2', 0.04, 4): 0.1806765095942948,
-    ('spacecraft-lms-2', 0.04, 5): 0.1822525668604423,
-    ('spacecraft-lms-3', 0.0004, 1): 0.3028795726857804,
-    ('spacecraft-lms-3', 0.0004, 2): 0.30271744245459614,
-    ('spacecraft-lms-3', 0.0004, 3): 0.3039718424935025,
-    ('spacecraft-lms-3', 0.0004, 4): 0.30285810120222567,
-    ('spacecraft-lms-3', 0.0004, 5): 0.30199917944746035,
-    ('spacecraft-lms-3', 0.004, 1): 0.2987015838768842,
-    ('spacecraft-lms-3', 0.004, 2): 0.2967869067736417,
-    ('spacecraft-lms-3', 0.004, 3): 0.3091144866423499,
-    ('spacecraft-lms-3', 0.004, 4): 0.2981887773789364,
-    ('spacecraft-lms-3', 0.004, 5): 0.29090942679906445,
-    ('spacecraft-lms-3', 0.04, 1): 0.29701222147000694,
-    ('spacecraft-lms-3', 0.04, 2): 0.3116742970265077,
-    ('spacecraft-lms-3', 0.04, 3): 0.31584748490185005,
-    ('spacecraft-lms-3', 0.04, 4): 0.2911601830977725,
-    ('spacecraft-lms-3', 0.04, 5): 0.2905080972583029,
+    ('spacecraft-lms-2', 0.04, 5): 0.25450334393808893,
+    ('spacecraft-lms-3', 0.0004, 1): 0.17124151925430445,
+    ('spacecraft-lms-3', 0.0004, 2): 0.17118187872323473,
+    ('spacecraft-lms-3', 0.0004, 3): 0.171162170805646,
+    ('spacecraft-lms-3', 0.0004, 4): 0.17115076264042997,
+    ('spacecraft-lms-3', 0.0004, 5): 0.17117283155736424,
+    ('spacecraft-lms-3', 0.004, 1): 0.17430297813705306,
+    ('spacecraft-lms-3', 0.004, 2): 0.1713657609512056,
+    ('spacecraft-lms-3', 0.004, 3): 0.1753010024755467,
+    ('spacecraft-lms-3', 0.004, 4): 0.17099378886968228,
+    ('spacecraft-lms-3', 0.004, 5): 0.17111535656174007,
+    ('spacecraft-lms-3', 0.04, 1): 0.18117265552321132,
+    ('spacecraft-lms-3', 0.04, 2): 0.18176966901780103,
+    ('spacecraft-lms-3', 0.04, 3): 0.1816648506954418,
+    ('spacecraft-lms-3', 0.04, 4): 0.1806765095942948,
+    ('spacecraft-lms-3', 0.04, 5): 0.1822525668604423,
     ('dutch-roll-oscillation-added', 0.0004, 1): 0.12726964164003884,
     ('dutch-roll-oscillation-added', 0.0004, 2): 0.12726629996686564,
     ('dutch-roll-oscillation-added', 0.0004, 3): 0.12726034633533076,
@@ -338,35 +340,35 @@ NOISE_SIGMA_C = {
 # ABLATION:begin
 ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 11,
              {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
-             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
             ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them',  # noqa: E501
-             37, {0.0004: 5, 0.004: 10, 0.04: 22}, 0, {}),
+             41, {0.0004: 5, 0.004: 9, 0.04: 27}, 0, {}),
             ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on",  # noqa: E501
              21, {0.0004: 5, 0.004: 4, 0.04: 12}, 6, {}),
             ('without validation', 'output-error validation off', 13, {0.0004: 0, 0.004: 5, 0.04: 8},  # noqa: E501
-             0, {'fallback': 72, 'rejected by current': 6, 'rejected by pole/zero check': 5}),
+             0, {'fallback': 69, 'rejected by current': 8, 'rejected by pole/zero check': 5}),
             ('looser validation (0.95)', "new model's output error below 0.95 x the current's", 6,
              {0.0004: 0, 0.004: 4, 0.04: 2}, 0,
-             {'fallback': 15, 'rejected by current': 6, 'rejected by validation': 100}),
+             {'fallback': 12, 'rejected by current': 8, 'rejected by validation': 100}),
             ('without current-model test', 'current-model loop test off', 11,
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 11, 'rejected by validation': 115}),
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 10, 'rejected by validation': 115}),
             ('without data test', 'identifier-data test off', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
-             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
             ('without stability margin', 'margin 0 (plain < 1)', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,  # noqa: E501
-             {'fallback': 5, 'rejected by current': 6, 'rejected by validation': 115}),
-            ('without probation (no fallback)', 'no fallback after installs', 11,
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
-             {'rejected by current': 6, 'rejected by validation': 115}),
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
+            ('without probation (no fallback)', 'no fallback after installs', 13,
+             {0.0004: 5, 0.004: 4, 0.04: 4}, 0,
+             {'rejected by current': 8, 'rejected by validation': 115}),
             ('+ identified-model test (reject)', 'loop with the identified model must be stable', 11,  # noqa: E501
              {0.0004: 5, 0.004: 4, 0.04: 2}, 2,
-             {'fallback': 5,
-              'rejected by current': 11,
+             {'fallback': 2,
+              'rejected by current': 13,
               'rejected by identified': 55,
               'rejected by validation': 110}),
             ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 11,
              {0.0004: 5, 0.004: 4, 0.04: 2}, 3,
-             {'fallback': 5,
-              'rejected by current': 6,
+             {'fallback': 2,
+              'rejected by current': 8,
               'rejected by gain margin': 101,
               'rejected by validation': 115})]
 # ABLATION:end
@@ -509,17 +511,17 @@ def noise_markdown() -> list:
             lines.append(f"| {label} | {what} | {n} | " + " | ".join(
                 str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
         lines += ["", "The output-error validation does the work: without it 13 cells diverge "
-                  "instead of 11 (the thesis's supervisor alone: 37), because the "
+                  "instead of 11 (the thesis's supervisor alone: 41), because the "
                   "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
                   "their modes would otherwise be installed: 13 cells at 0.4 % and 4 % instead "
                   "of 6. At 0.04 % it costs the 5 spacecraft-mimo cells, whose biased modes, "
                   "installed, hold that loop; with 0.95 instead of 0.8 those 5 hold and no "
                   "other scenario diverges, at the price of larger excursions in "
                   "spacecraft-model-building at 0.4 % (the exception above), so 0.8 is kept. "
-                  "The current-model test, the data test, the stability margin and the "
-                  "probation change no cell of this sweep (the "
-                  "probation falls back 72 times when the validation is off, catching part of "
-                  "what it lets through); the identified-model and gain-margin tests, when made "
+                  "The probation saves 2 cells at 4 % (13 diverge without it) and falls back 69 "
+                  "times when the validation is off, catching part of what it lets through. "
+                  "The current-model test, the data test and the stability margin change no "
+                  "cell of this sweep; the identified-model and gain-margin tests, when made "
                   "to reject, change no cell and alter noise-free reproductions, so they are "
                   "off (recorded only)."]
     return lines
