@@ -84,16 +84,24 @@ def test_lms_columns_ordering(vals):
 
 def test_lms_from_zero_is_far_from_the_thesis():
     """Fails without the rigid-body start: the same steps from a zero denominator give an
-    LMS-3 loop far outside .03 of the thesis (or no stable loop at all)."""
+    LMS-3 loop far outside .03 of the thesis (or no stable loop at all).
+
+    The supervisor is chapter V's own (INSTALL_CHECKS_OFF), as in the scenario's noise-free
+    run, which none of the added install checks changes: with them on, the current-model test
+    refuses the from-zero model (its compensator's loop with the current design model has
+    radius 1.00075) and the rigid-body loop stays (sigma_c .176), which says nothing about what
+    the thesis's from-zero LMS-3 column would install."""
     import copy
     import warnings
 
     from equivsys.scenarios import load_scenario, run_scenario
     from equivsys.scenarios.loader import validate
+    from equivsys.supervise.config import INSTALL_CHECKS_OFF
 
     data = copy.deepcopy(load_scenario("spacecraft-lms-3").data)
     assert data["identifier"]["alpha0"][:2] == [2.0, -1.0]  # the rigid body (1 - z^-1)^2
     data["identifier"].pop("alpha0")
+    data["supervisor"].update(INSTALL_CHECKS_OFF)  # the thesis's supervisor (docstring)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_scenario(validate(data, "lms-3-from-zero"))

@@ -69,7 +69,7 @@ def controller_state(ctl: Any) -> dict[str, Any]:
         "probe_on": bool(ctl._probe_on_py), "probe_done": bool(ctl._probe_done),
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
         "probation": ctl._probation.saved(),
-        "y_ref": None if ctl._y_ref is None else [float(v) for v in ctl._y_ref],
+        "y_ref": None if ctl._y_ref is None else np.array(ctl._y_ref, dtype=float),
         "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
                      _index(ctl.events, ctl._protect_episode)],
         "trace_limit": tr["t"].maxlen,
