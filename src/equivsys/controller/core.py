@@ -243,7 +243,8 @@ class AdaptiveController:
                   u_limit: float | None = None, y_limit: float | None = None,
                   mu: float | None = None, supervisor: dict[str, Any] | None = None,
                   design: dict[str, Any] | None = None,
-                  probe: dict[str, Any] | None = None) -> AdaptiveController:
+                  probe: dict[str, Any] | None = None,
+                  command: ArrayLike | None = None) -> AdaptiveController:
         """A ready controller for a nominal model of one's own plant (no scenario file).
 
         Every setting is derived by the rules of :mod:`equivsys.controller.for_model`, whose
@@ -270,6 +271,9 @@ class AdaptiveController:
             LMS step size in YNORM/UNORM units.
         supervisor, design, probe : dict, optional
             Settings replacing the derived ones; a known probe input.
+        command : array_like, shape (N,) or (N, r), optional
+            Samples at ``dt`` of the command to follow: the sigma_c goal is a multiple of what
+            the nominal design achieves on it (:mod:`equivsys.controller.calibrate`).
 
         Returns
         -------
@@ -286,7 +290,8 @@ class AdaptiveController:
         """
         plan = plan_for_model(model, dt, y_amp=y_amp, known_modes=known_modes,
                               identifier=identifier, u_limit=u_limit, y_limit=y_limit, mu=mu,
-                              supervisor=supervisor, design=design, probe=probe)
+                              supervisor=supervisor, design=design, probe=probe,
+                              command=command)
         return cls(**plan.arguments())
 
     # -- the compiled state --------------------------------------------------------------------

@@ -64,6 +64,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from equivsys.controller.calibrate import (
+    GOAL_FACTOR,
+    GOAL_FLOOR,
+    as_command,
+    default_command,
+    nominal_sigma_c,
+)
 from equivsys.controller.limits import U_FACTOR, model_gain, reference_control
 from equivsys.controller.nominal import (
     NominalMode,
@@ -87,7 +94,7 @@ RHO_C = 100.0
 #: Kalman process-noise weight, states in output units (``rho_K``).
 RHO_K = 100.0
 #: LMS step size times the number of adapted weights, in YNORM/UNORM units.
-MU = 0.05
+MU = 0.0125
 #: Order of each IMLMS increment (one second-order mode per stage, section II-F).
 P_INCREMENT = 2
 #: sigma_c divisor (eq 5.34): twice the command amplitude, the calibration of chapter VI.
@@ -136,6 +143,9 @@ class ForModelPlan:
         ``u_scale``, input units.
     merit_normalization : str
         The sigma_c divisor (:data:`MERIT`).
+    nominal_sigma_c : float
+        sigma_c of the nominal compensator on the nominal model under the calibration command
+        (:mod:`equivsys.controller.calibrate`); the goal is ``GOAL_FACTOR`` times it.
     """
 
     model: ModalModel
@@ -155,6 +165,7 @@ class ForModelPlan:
     mu: float = MU
     u_ref: float = 1.0
     merit_normalization: str = MERIT
+    nominal_sigma_c: float = float("nan")
 
     def arguments(self) -> dict[str, Any]:
         """The keyword arguments of :class:`~equivsys.controller.AdaptiveController`.
@@ -276,7 +287,8 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
                    u_limit: float | None = None, y_limit: float | None = None,
                    mu: float | None = None, supervisor: dict[str, Any] | None = None,
                    design: dict[str, Any] | None = None,
-                   probe: dict[str, Any] | None = None) -> ForModelPlan:
+                   probe: dict[str, Any] | None = None,
+                   command: ArrayLike | None = None) -> ForModelPlan:
     """Derive every part of an adaptive controller from a nominal model (module docstring).
 
     Parameters
@@ -308,6 +320,10 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
         weights.
     probe : dict, optional
         Known probe input (:func:`~equivsys.probe.probe_schedule`).
+    command : array_like, shape (N,) or (N, r), optional
+        Samples at ``dt`` of the command the controller is meant to follow; the sigma_c goal
+        is calibrated on it (:mod:`equivsys.controller.calibrate`). Default: a +-``y_amp``
+        square wave of period ``8 T_ref``.
 
     Returns
     -------
@@ -340,6 +356,7 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
         if table is not None and not isinstance(table, dict):
             raise TypeError(f"{name}: expected a dict of settings, got {type(table).__name__}")
     d = discrete_model(model, dt)
+    cmd = None if command is None else as_command(command, d.H.shape[0])
     blocks, modes = modal_form(d)
     known = _known(known_modes, len(modes))
     if identifier is None:
@@ -400,12 +417,16 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     except (TypeError, ValueError) as exc:
         raise named_error(exc, "identifier") from exc
     T = _time_scale(modes, dt)
+    if cmd is None:
+        cmd = default_command(dt, T, y_amp, H.shape[0])
+    s_nom = nominal_sigma_c(comp, d.A, d.B, d.H, cmd, y_amp, MERIT)
     every = max(dt, round(T / 4.0 / dt) * dt)
     cfg: dict[str, Any] = {
         "logic": "restructure" if update == "gamma" else "model-building",
         "decision_interval_s": every, "wait_s": 10.0 * T, "rewait_s": 5.0 * T,
         "convergence_window_s": 2.0 * T, "t_div_s": 2.0 * T, "loss_duration_s": every,
         "n_max": max(1, len(unknown)), "max_changes": 1000, "protect": True,
+        "sigma_c_goal": max(GOAL_FLOOR, GOAL_FACTOR * s_nom),
         "u_limit": U_FACTOR * u_ref if u_limit is None else float(u_limit), "y_limit": y_limit,
     }
     cfg.update(supervisor or {})
@@ -414,4 +435,4 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     except (TypeError, ValueError) as exc:
         raise named_error(exc, "supervisor") from exc
     return ForModelPlan(design_model, comp, ident, sup, weights, dt, y_amp, update, imlms,
-                        probe, modes, known, gain, T, mu_n, u_ref)
+                        probe, modes, known, gain, T, mu_n, u_ref, MERIT, s_nom)

@@ -318,6 +318,18 @@ def build_controller(scenario: Scenario | dict) -> AdaptiveController:
                               imlms_options=_imlms_options(scenario), probe=d.get("probe"))
 
 
+def _calibration_command(scenario: Scenario) -> np.ndarray | None:
+    """The scenario's own command record (the sigma_c goal is calibrated on it), or None
+    without a duration or a moving command."""
+    duration = option(scenario, "sampling", "duration_s")
+    if duration is None or option(scenario, "command", "type") == "none":
+        return None
+    t = sample_times(option(scenario, "sampling", "rate_hz"), duration)
+    r = nominal_model(scenario).H.shape[0]
+    c = build_command(scenario, t, r)
+    return c if np.any(c) else None
+
+
 def _controller_for_model(scenario: Scenario) -> AdaptiveController:
     """The controller of a ``[model]`` scenario: :meth:`AdaptiveController.for_model` on the
     nominal model, with the file's ``[supervisor]`` and ``[design]`` keys replacing the derived
@@ -333,7 +345,7 @@ def _controller_for_model(scenario: Scenario) -> AdaptiveController:
             known_modes=option(scenario, "model", "known_modes"),
             identifier=option(scenario, "model", "identifier"),
             mu=option(scenario, "model", "mu"), supervisor=d.get("supervisor"), design=design,
-            probe=d.get("probe"))
+            probe=d.get("probe"), command=_calibration_command(scenario))
     except (TypeError, ValueError) as exc:
         # name the scenario key: for_model's own arguments are keys of [model]
         msg = str(exc)
