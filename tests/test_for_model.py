@@ -255,8 +255,9 @@ def test_the_controller_does_not_depend_on_the_units_of_u_and_y():
 
     def run(a, b):
         model = control.tf([4.0 * a / b], DEN)
-        ctl = AdaptiveController.for_model(model, DT, y_amp=a)
         t = sample_times(1 / DT, 300.0)
+        # the sigma_c goal calibrated on the command the loop runs (in its units)
+        ctl = AdaptiveController.for_model(model, DT, y_amp=a, command=command_pulse(t, a, 0.25))
         plant = Plant(StateSpace.from_control(control.ss(model)), DT,
                       faults=[Fault(t=150.0, B_scale=0.5)])
         sensor = Sensor(1, noise_std=0.004 * a, rng=np.random.default_rng(1))

@@ -50,7 +50,15 @@ for m in nominal_modes(G, DT):
 # supervisor by the slowest mode, and switches the protective rules of section V-E.3 on.
 # Every mode is known here, so the identifier is an LMS with the denominator held, and the
 # supervisor re-estimates Gamma (section VI-A, figure V-3) when sigma_c exceeds its goal.
-plan = plan_for_model(G, DT, y_amp=Y_AMP)
+# The goal is calibrated on the command the loop will follow (here the eq 6.13 pulse): 1.25
+# times the sigma_c the nominal design achieves on the nominal model, so an exact model is left
+# alone (equivsys.controller.calibrate).
+from equivsys.sim.signals import command_pulse, sample_times  # noqa: E402
+
+T_END, T_FAIL = 400.0, 200.0
+t = sample_times(1 / DT, T_END)
+y_com = command_pulse(t, Y_AMP, 0.25)  # the three-level pulse of eq 6.13, 25 s period
+plan = plan_for_model(G, DT, y_amp=Y_AMP, command=y_com)
 sup = plan.supervisor
 print(f"model gain g = {plan.gain:.3f}; rho_C = {plan.design['rho_regulator']:.3g}, "
       f"rho_K = {plan.design['rho_filter']:.3g}")
@@ -60,18 +68,14 @@ print(f"identifier: {type(plan.identifier).__name__}, y_scale = {Y_AMP}, "
       f"u_scale = u_ref = {plan.u_ref:.3f}, mu = {plan.mu:.4f} (normalized units)")
 print(f"T_ref = {plan.time_scale:.3f} s: decisions every {sup.decision_interval_s:.2f} s, "
       f"first change after {sup.wait_s:.1f} s, later ones {sup.rewait_s:.1f} s apart")
-ctl = AdaptiveController.for_model(G, DT, y_amp=Y_AMP)
+print(f"nominal sigma_c {plan.nominal_sigma_c:.4f}: goal {sup.sigma_c_goal:.4f}")
+ctl = AdaptiveController.for_model(G, DT, y_amp=Y_AMP, command=y_com)
 print(f"limits: {ctl.limits}")
 
 # %% [3] Sample by sample, as on a rig
 # The controller sees only measurements: each sample, step(y, y_com) returns the control to
 # hold until the next one. Here the "rig" is the true plant simulated in numpy: the nominal
 # model until t = 200 s, then half the actuator gain; the sensor adds white noise.
-from equivsys.sim.signals import command_pulse, sample_times  # noqa: E402
-
-T_END, T_FAIL = 400.0, 200.0
-t = sample_times(1 / DT, T_END)
-y_com = command_pulse(t, Y_AMP, 0.25)  # the three-level pulse of eq 6.13, 25 s period
 true = control.c2d(control.ss(G), DT, "zoh")
 Phi, Gam, H = (np.asarray(a, float) for a in (true.A, true.B, true.C))
 rng = np.random.default_rng(2024)

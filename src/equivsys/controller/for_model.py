@@ -28,7 +28,11 @@ normalized LMS in equivsys: the identifier's scales make its signals of order on
 that amplitude asks for, :func:`~equivsys.controller.limits.reference_control`), and the step
 size in those units is ``mu = MU / n_w``, ``n_w`` the number of adapted weights per output
 (an LMS converges for ``0 < mu < 1 / trace E[x x']``; with regressors of order one the trace is
-about ``n_w``).
+about ``n_w``). ``MU = 0.0125``, a quarter of the stability bound's 0.05: the Gamma of eq 4.42
+depends on the numerator through sums like the DC gain ``sum(beta) / (1 - sum(alpha))``, where
+at 20 samples per second the ``beta_i`` nearly cancel (on a 2 and 7 rad/s plant
+``|sum(beta)| / sum|beta_i| = 0.013``), so the filter's misadjustment under sensor noise is
+amplified into Gamma and the setpoint gain F; a smaller step trades speed for that noise.
 
 **Supervisor** (figures V-3, V-4; section V-E). The time scale ``T_ref`` is the natural period
 ``2 pi / |s|`` of the model's slowest mode not at s = 0 (with every pole at s = 0:
@@ -36,10 +40,11 @@ about ``n_w``).
 the first model change and ``5 T_ref`` before each later one; the parameter-rate test over
 ``T_c = 2 T_ref``; ``T_div = 2 T_ref``; loss of control after ``T_ref / 4`` beyond
 ``loss_limit``. sigma_c (eq 5.34) is divided by ``2 y_amp`` (:data:`MERIT`, the chapter VI
-calibration) against the default goal of 0.10: the supervisor acts when the RMS tracking error
-since the last change exceeds 20 % of the command amplitude, and leaves a loop that meets it
-alone. The goal, not a count, limits the changes (``max_changes = 1000``). With an ``"lms"``
-identifier (the whole denominator known and held, VI-A) the logic is figure V-3 with the Gamma
+calibration); its goal is ``GOAL_FACTOR`` (1.25) times what the nominal compensator achieves
+on the nominal model under the command (:mod:`equivsys.controller.calibrate`): the supervisor
+acts when tracking since the last change is clearly worse than the nominal design on an exact
+model, and leaves a loop that is as good alone. The goal, not a count, limits the changes
+(``max_changes = 1000``). With an ``"lms"`` identifier (the whole denominator known and held, VI-A) the logic is figure V-3 with the Gamma
 update; with ``"imlms"`` it is figure V-4, adding up to one mode per mode not in
 ``known_modes`` (at least one), each stage starting at the omitted nominal mode's denominator
 when it is second order. A compensator designed on some of the modes must hold the whole
