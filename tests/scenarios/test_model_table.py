@@ -27,7 +27,11 @@ def variant(**changes):
 
 def test_the_model_table_builds_the_for_model_controller():
     ctl = build_controller(load_scenario("oscillator-gain-loss"))
-    ref = AdaptiveController.for_model(modal_plant(OSC["model"]["modes"]), 0.05, y_amp=1.0)
+    # the sigma_c goal is calibrated on the scenario's own command (eq 6.13 pulse, 400 s)
+    t = np.arange(8000) * 0.05
+    cmd = np.where(np.sin(0.25 * t) > 0.707, 1.0, np.where(np.sin(0.25 * t) < -0.707, -1.0, 0.0))
+    ref = AdaptiveController.for_model(modal_plant(OSC["model"]["modes"]), 0.05, y_amp=1.0,
+                                       command=cmd)
     for name in ("Phi", "Gamma", "H", "K", "C", "F"):
         np.testing.assert_array_equal(getattr(ctl.compensator, name),
                                       getattr(ref.compensator, name), err_msg=name)

@@ -45,8 +45,9 @@ on the nominal model under the command (:mod:`equivsys.controller.calibrate`): t
 acts when tracking since the last change is clearly worse than the nominal design on an exact
 model, and leaves a loop that is as good alone. The goal, not a count, limits the changes
 (``max_changes = 1000``). With an ``"lms"`` identifier (the whole denominator known and
-held, VI-A) the logic is figure V-3 with the Gamma update; with ``"imlms"`` it is figure V-4, adding up to one mode per mode not in
-``known_modes`` (at least one), each stage starting at the omitted nominal mode's denominator
+held, VI-A) the logic is figure V-3 with the Gamma update; with ``"imlms"`` it is figure
+V-4, adding up to one mode per mode not in ``known_modes`` (at least one), each stage
+starting at the omitted nominal mode's denominator
 when it is second order. A compensator designed on some of the modes must hold the whole
 nominal model (else the omitted modes matter: refused, naming ``known_modes``). The protective
 rules of section V-E.3 are on; ``u_limit``, ``y_limit`` and ``loss_limit`` default to the rules
