@@ -26,7 +26,7 @@ import numpy as np
 
 from equivsys._codegen import Const, Elem, Expr, Scalars, generate_body
 from equivsys.identify import _kernels
-from equivsys.identify.lms import _GUARDS
+from equivsys.identify._lms_options import GUARDS as _GUARDS
 from equivsys.identify.regressor import NORMALIZATIONS, REGRESSORS, as_real_array, positive_int
 
 __all__ = ["BatchResult", "run_batch", "BLOCK", "CHUNK"]

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from equivsys.identify.lms import DIVERGENCE_BOUND, EPS, STATE_VERSION, _LmsCore
+from equivsys.identify._lms_core import _LmsCore
+from equivsys.identify._lms_options import DIVERGENCE_BOUND, EPS
+from equivsys.identify._lms_state import STATE_VERSION
 from equivsys.identify.regressor import as_real_array, positive_int
 from equivsys.models import ArmaModel, combine_denominators
 from equivsys.state import Reader, register
