@@ -262,6 +262,95 @@ def jit_first_call() -> dict:
     return res
 
 
+_COMPILE = """
+import sys, time
+import numpy as np
+from equivsys.identify import _kernels, _rls_kernels
+kind, spec, n, m, r = sys.argv[1], sys.argv[2] == "1", *map(int, sys.argv[3:6])
+if kind == "lms":
+    _kernels.lms_run  # the generic kernels load (compiled once for all sizes) before timing
+    t = time.process_time()
+    run, step = _kernels.lms_kernels(0, n, n, m, r, specialize=spec)
+    if spec:
+        from equivsys.identify import LMS
+        f = LMS(n, m, r)
+        f._use_kernels("specialized")
+        f.run(np.zeros((3, r)), np.zeros((3, m)))
+else:
+    from equivsys.identify import RLS
+    t = time.process_time()
+    f = RLS(n, m, r)
+    f._use_kernels("specialized" if spec else "generic")
+    f.run(np.zeros((3, r)), np.zeros((3, m)))
+print(time.process_time() - t)
+"""
+
+
+def compile_s(kind: str, spec: bool, n: int, m: int, r: int) -> float:
+    """CPU seconds to compile (run and step) in a fresh process with empty caches: for
+    ``kind="lms"`` the size-specialized kernel of LMS(n, m, r) (``spec``) or nothing new (the
+    generic kernel is compiled once for all sizes); for ``"rls"`` the straight-line (``spec``)
+    or the loop form of RLS(n, m, r)."""
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, EQUIVSYS_KERNEL_DIR=os.path.join(d, "k"),
+                   NUMBA_CACHE_DIR=os.path.join(d, "nc"))
+        out = subprocess.run([sys.executable, "-c", _COMPILE, kind, str(int(spec)), str(n),
+                              str(m), str(r)], env=env, capture_output=True, text=True,
+                             check=True)
+    return float(out.stdout.split()[-1])
+
+
+_CALLS = 20_000  # update() calls per timing
+
+
+def _forced(make, kind):
+    f = make()
+    f._use_kernels(kind)
+    return f
+
+
+def saved_ns(kind: str, n: int, m: int, r: int, N: int = 200_000) -> dict:
+    """ns per sample of ``run()`` (history "none" for LMS) and of ``update()`` with the
+    specialized and the generic form forced, on a record of N samples."""
+    from equivsys.identify import LMS, RLS
+
+    rng = np.random.default_rng(1)
+    Y, U = 0.1 * rng.standard_normal((N, r)), rng.standard_normal((N, m))
+    make = (lambda: LMS(n, m, r, mu=1e-4)) if kind == "lms" else (lambda: RLS(n, m, r))
+    kw = {"history": "none"} if kind == "lms" else {}
+    out = {}
+    for form in ("specialized", "generic"):
+        _forced(make, form).run(Y[:10], U[:10], **kw)  # compiled before timing
+        fs = [_forced(make, form) for _ in range(5)]
+        out[f"run_{form}_ns"] = _best(lambda fs=fs: fs.pop().run(Y, U, **kw), 5) / N * 1e9
+        f = _forced(make, form)
+        up, y, u = f.update, Y[0], U[0]
+
+        def go(up=up, y=y, u=u):
+            for _ in range(_CALLS):
+                up(y, u)
+
+        out[f"update_{form}_ns"] = _best(go, 5) / _CALLS * 1e9
+    return out
+
+
+def specialization_rule(sizes=(("lms", 4, 2, 2), ("rls", 2, 2, 2))) -> dict:
+    """The measurement behind the thresholds of :mod:`equivsys.identify._kernel_choice`: the
+    compile CPU seconds of the specialized form (beyond the generic one), the ns it saves per
+    sample, and their ratio, the record length from which compiling pays."""
+    res = {}
+    for kind, n, m, r in sizes:
+        extra = compile_s(kind, True, n, m, r) - compile_s(kind, False, n, m, r)
+        t = saved_ns(kind, n, m, r)
+        run_saved = t["run_generic_ns"] - t["run_specialized_ns"]
+        step_saved = t["update_generic_ns"] - t["update_specialized_ns"]
+        res[f"{kind} {(n, m, r)}"] = dict(
+            compile_extra_s=extra, **t, run_saved_ns=run_saved, update_saved_ns=step_saved,
+            run_break_even=extra / (run_saved * 1e-9) if run_saved > 0 else float("inf"),
+            update_break_even=extra / (step_saved * 1e-9) if step_saved > 0 else float("inf"))
+    return res
+
+
 def _write_json(data: dict) -> None:
     """Write ``data`` into results.json, keeping sections other benchmarks put there."""
     path = HERE / "results.json"

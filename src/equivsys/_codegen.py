@@ -1266,6 +1266,43 @@ def _safe_file(path: str) -> bool:
     return not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
+
+def module_name(stem: str, src: str) -> str:
+    """The name :func:`load_module` gives the module of ``src`` (its file is that name plus
+    ``.py`` in :func:`kernel_dir`).
+
+    Parameters
+    ----------
+    stem : str
+        Short name.
+    src : str
+        Python source.
+
+    Returns
+    -------
+    str
+        ``_equivsys_gen_<stem>_<digest of src>``.
+    """
+    return f"_equivsys_gen_{stem}_{hashlib.sha256(src.encode()).hexdigest()[:16]}"
+
+
+def loaded_module(stem: str, src: str) -> types.ModuleType | None:
+    """The module of ``src`` if :func:`load_module` has imported it in this process, else None.
+
+    Parameters
+    ----------
+    stem : str
+        Short name.
+    src : str
+        Python source.
+
+    Returns
+    -------
+    module or None
+        The module, without importing (nor compiling) anything.
+    """
+    return _MODULES.get(module_name(stem, src))
+
 def load_module(stem: str, src: str) -> types.ModuleType:
     """Import generated ``src`` as a module (see the module docstring for the safety rules).
 
@@ -1281,8 +1318,7 @@ def load_module(stem: str, src: str) -> types.ModuleType:
     module
         The imported module (cached per process).
     """
-    digest = hashlib.sha256(src.encode()).hexdigest()[:16]
-    name = f"_equivsys_gen_{stem}_{digest}"
+    name = module_name(stem, src)
     with _LOCK:
         mod = _MODULES.get(name)
         if mod is not None:

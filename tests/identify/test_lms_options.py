@@ -8,7 +8,7 @@ padasip where it implements the same filter, and for bit-identity where it must 
 import numpy as np
 import pytest
 
-from equivsys.identify import IMLMS, LMS, RLS, _kernels
+from equivsys.identify import IMLMS, LMS, RLS
 from equivsys.state import StateFileError, dump, restore
 
 from .reference import lms_reference
@@ -146,8 +146,9 @@ def test_normalized_run_equals_update_and_generic_kernel():
     Y, U = _example_record(300)
     kw = dict(mu=0.2, normalized=True, warm_start=True, y_scale=[2.0, 0.5], u_scale=3.0)
     f, g, s = (LMS(2, 2, 2, **kw) for _ in range(3))
-    g._run_k = _kernels.lms_run
-    s._step_k = _kernels.lms_kernels(0, 2, 2, 2, 2, specialize=False)[1]
+    f._use_kernels("specialized")
+    g._use_kernels("generic")
+    s._use_kernels("generic")
     h = f.run(Y, U)
     assert _same_history(h, g.run(Y, U))
     errs = np.array([s.update(Y[k], U[k])[1] for k in range(Y.shape[0])])

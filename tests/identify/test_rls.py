@@ -113,8 +113,10 @@ def _rls_pair(n, m, r, **kw):
     from equivsys.identify import _rls_kernels
 
     f, g = RLS(n, m, r, **kw), RLS(n, m, r, **kw)
-    g._run_k, g._step_k = _rls_kernels.rls_kernels(n, n, m, r, specialize=False)
-    assert f._run_k is not g._run_k
+    f._use_kernels("specialized")
+    g._use_kernels("generic")
+    assert f._choice.run_kernel(1) is not g._choice.run_kernel(1)
+    assert f._choice.run_kernel(1) is _rls_kernels.rls_kernels(n, n, m, r)[0]
     return f, g
 
 
@@ -135,7 +137,7 @@ def test_straight_line_kernel_equals_loop_kernel_and_update_equals_run(n, m, r, 
     for a in ("alpha", "beta", "y_pred", "error"):
         assert np.array_equal(getattr(hf, a), getattr(hg, a)), a
     assert hf.updates == hg.updates and np.array_equal(f._buf, g._buf)
-    s, t = RLS(n, m, r, **kw), _rls_pair(n, m, r, **kw)[1]
+    s, t = _rls_pair(n, m, r, **kw)
     for k in range(300):
         ps, es = s.update(Y[k], U[k])
         pt, et = t.update(Y[k], U[k])
@@ -241,3 +243,29 @@ def test_tampered_state_dict_is_refused_naming_the_key(key, value):
     del d[key]
     with pytest.raises(StateFileError, match=key):
         restore(d)
+
+
+def test_streaming_switch_to_the_straight_line_step_mid_stream_is_bit_identical():
+    """The rule of docs/performance.md ("Which kernel"): update() starts on the loop form and
+    switches to the straight-line step after step_min samples; both read and write the same
+    packed buffer (rls_layout), so the numbers (eqs 2.15/2.16) continue unchanged."""
+    from equivsys.identify import _kernel_choice, _rls_kernels
+
+    rng = np.random.default_rng(7)
+    U = rng.standard_normal((200, 2))
+    Y = np.zeros((200, 2))
+    for k in range(2, 200):
+        Y[k] = 1.1 * Y[k - 1] - 0.3 * Y[k - 2] + 0.2 * U[k - 1].sum()
+    ref = RLS(2, 2, 2, forgetting=0.98)
+    ref._use_kernels("generic")
+    h = ref.run(Y, U)
+    s = RLS(2, 2, 2, forgetting=0.98)
+    loops, straight = (_rls_kernels.rls_kernels(2, 2, 2, 2, specialize=b)[1] for b in (False, True))
+    s._bind_choice(_kernel_choice.KernelChoice(
+        lambda spec: _rls_kernels.rls_kernels(2, 2, 2, 2, specialize=spec), True,
+        lambda func: False, 10**9, 57))
+    for k in range(200):
+        assert s._step_k is (loops if k < 57 else straight)
+        yp, _ = s.update(Y[k], U[k])
+        assert np.array_equal(yp, h.y_pred[k])
+    assert np.array_equal(s._buf, ref._buf) and s.updates == h.updates

@@ -445,6 +445,7 @@ def _packed_bindings(nf, p, nb_, m, r) -> dict:
     return b
 
 
+@functools.cache
 def _lms_source(nf, p, nb_, m, r) -> str:
     from equivsys._codegen import Const
 
@@ -496,10 +497,24 @@ def lms_kernels(nf: int, p: int, nb_: int, m: int, r: int,
     return lms_run, functools.partial(lms_step_generic, nf, p, nb_, m, r)
 
 
+def lms_ready(nf: int, p: int, nb_: int, m: int, r: int, func: str) -> bool:
+    """Whether the generated kernel ``func`` (``"run"`` or ``"step"``) of these sizes exists
+    and costs no compilation: compiled in this process or cached on disk
+    (:func:`equivsys.identify._kernel_choice.ready`)."""
+    from equivsys.identify._kernel_choice import ready
+
+    return (lms_specializable(nf, p, nb_, m, r)
+            and ready(_lms_stem(nf, p, nb_, m, r), _lms_source(nf, p, nb_, m, r), func))
+
+
+def _lms_stem(nf, p, nb_, m, r) -> str:
+    return f"lms_{nf}_{p}_{nb_}_{m}_{r}"
+
+
 @functools.cache
 def _lms_generated(nf, p, nb_, m, r):
     """The generated ``(run, step)`` for these sizes (generated once per process)."""
-    mod = load_module(f"lms_{nf}_{p}_{nb_}_{m}_{r}", _lms_source(nf, p, nb_, m, r))
+    mod = load_module(_lms_stem(nf, p, nb_, m, r), _lms_source(nf, p, nb_, m, r))
     return mod.run, mod.step
 
 

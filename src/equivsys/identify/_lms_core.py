@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from equivsys.identify import _kernel_choice as _choice
 from equivsys.identify import _kernels
 from equivsys.identify import _lms_state as _state
 from equivsys.identify._lms_options import (
@@ -87,7 +88,19 @@ class _LmsCore(RecursiveFilter):
         self._ysr, self._yst, self._us = views["ysr"], views["yst"], views["us"]
         self._init = (views["ai"].copy(), views["beta"].copy())
         self._set_ratio()
-        self._run_k, self._step_k = _kernels.lms_kernels(nf, p, n_beta, self._m, self._r)
+        self._sizes: tuple[int, int, int, int, int] = (nf, p, n_beta, self._m, self._r)
+        self._use_kernels("auto")
+
+    def _use_kernels(self, kind: str = "auto", step_min: int = _choice.LMS_STEP_MIN) -> None:
+        """Bind the compiled forms: ``"auto"`` (the rule of
+        :mod:`equivsys.identify._kernel_choice`, the streaming step specialized after
+        ``step_min`` updates), or forced ``"specialized"`` or ``"generic"``; all give the same
+        numbers."""
+        sizes = self._sizes
+        self._bind_choice(_choice.KernelChoice(
+            lambda spec: _kernels.lms_kernels(*sizes, specialize=spec),
+            _kernels.lms_specializable(*sizes), lambda func: _kernels.lms_ready(*sizes, func),
+            _choice.LMS_RUN_MIN, step_min, kind))
 
     def _set_ratio(self) -> None:
         st = self._st
@@ -188,6 +201,8 @@ class _LmsCore(RecursiveFilter):
         ya, ua = step_vectors(y, u, self._sample)
         out = np.empty(2 * self._r)
         code = self._step_k(self._buf, ya, ua, out, self._cnt, self._opt)
+        if self._step_left:
+            self._count_down()
         if code < 0:  # wrong shape or non-finite: nothing changed; raise the validator's error
             self._sample(y, u)
             raise ValueError("y, u: entries must be finite")  # pragma: no cover
@@ -237,9 +252,9 @@ class _LmsCore(RecursiveFilter):
         H_yp = np.empty((N, self._r))
         H_err = np.empty((N, self._r))
         k0 = int(st.cnt[0])
-        ups = self._run_k(Y, U, st.af, st.ai, st.beta, st.XS, st.US, st.mua, st.mub, st.ysr,
-                          st.yst, st.us, st.ratio, self._opt, st.par, st.cnt, every,
-                          H_ai, H_beta, H_yp, H_err)
+        run_k = self._choice.run_kernel(N)
+        ups = run_k(Y, U, st.af, st.ai, st.beta, st.XS, st.US, st.mua, st.mub, st.ysr, st.yst,
+                    st.us, st.ratio, self._opt, st.par, st.cnt, every, H_ai, H_beta, H_yp, H_err)
         if history == "final":
             H_ai, H_beta = st.ai[None].copy(), st.beta[None].copy()
             if N == 0:

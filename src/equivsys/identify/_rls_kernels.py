@@ -38,7 +38,8 @@ import numpy as np
 
 from equivsys.identify._kernels import VEC_IN, _load_source
 
-__all__ = ["rls_layout", "rls_kernels", "RANK_TOL", "STEP_SIGNATURE"]
+__all__ = ["rls_layout", "rls_kernels", "rls_ready", "straight_line", "RANK_TOL",
+           "STEP_SIGNATURE"]
 
 #: Bump when the generated code changes (part of the cache file name via the source digest).
 GENERATOR_VERSION = 3
@@ -500,6 +501,29 @@ def _straight_source(n, nb_, m, r) -> str:
     return "\n".join(S) + "\n"
 
 
+def straight_line(n: int, nb_: int, m: int, r: int) -> bool:
+    """Whether these sizes have a straight-line form (at most :data:`MAX_STRAIGHT`
+    parameters)."""
+    return n + nb_ * r * m <= MAX_STRAIGHT
+
+
+@functools.cache
+def _source(n: int, nb_: int, m: int, r: int, straight: bool) -> tuple[str, str]:
+    """``(stem, source)`` of the straight-line or the loop form."""
+    if straight:
+        return f"rls_sl_{n}_{nb_}_{m}_{r}", _straight_source(n, nb_, m, r)
+    return f"rls_lp_{n}_{nb_}_{m}_{r}", _loops_source(n, nb_, m, r)
+
+
+def rls_ready(n: int, nb_: int, m: int, r: int, func: str) -> bool:
+    """Whether the straight-line ``func`` (``"run"`` or ``"step"``) of these sizes exists and
+    costs no compilation: compiled in this process or cached on disk
+    (:func:`equivsys.identify._kernel_choice.ready`)."""
+    from equivsys.identify._kernel_choice import ready
+
+    return straight_line(n, nb_, m, r) and ready(*_source(n, nb_, m, r, True), func)
+
+
 @functools.cache
 def rls_kernels(n: int, nb_: int, m: int, r: int, specialize: bool = True):
     """``(run, step)`` for these sizes: straight-line when small (and ``specialize``), loops
@@ -510,9 +534,5 @@ def rls_kernels(n: int, nb_: int, m: int, r: int, specialize: bool = True):
     ``step(buf, y, u, out, count, output_error, warm) -> 1/0`` (used or not) or ``-1`` (bad
     shape or non-finite y or u; nothing changed).
     """
-    nt = n + nb_ * r * m
-    if specialize and nt <= MAX_STRAIGHT:
-        mod = _load_source(f"rls_sl_{n}_{nb_}_{m}_{r}", _straight_source(n, nb_, m, r))
-    else:
-        mod = _load_source(f"rls_lp_{n}_{nb_}_{m}_{r}", _loops_source(n, nb_, m, r))
+    mod = _load_source(*_source(n, nb_, m, r, specialize and straight_line(n, nb_, m, r)))
     return mod.run, mod.step

@@ -268,6 +268,21 @@ class RecursiveFilter:
     Subclasses set ``_n_store``, ``_n_beta`` and implement ``_step`` and ``_run``. Not public.
     """
 
+    def _bind_choice(self, choice) -> None:
+        """Bind the compiled forms chosen by ``choice`` (a
+        :class:`~equivsys.identify._kernel_choice.KernelChoice`): ``run()`` asks it per record,
+        ``update()`` starts with its first step and calls :meth:`_count_down` while
+        ``_step_left`` is non-zero."""
+        self._choice = choice
+        self._step_k, self._step_left = choice.first_step()
+
+    def _count_down(self) -> None:
+        """One streaming update done: switch to the specialized step when the count is out
+        (the buffer layout is the same, so the numbers continue unchanged)."""
+        self._step_left -= 1
+        if not self._step_left:
+            self._step_k = self._choice.specialized_step()
+
     def _init_common(self, m, r, regressor, normalization, y_scale, u_scale, n_store, n_beta):
         self._m = positive_int(m, "m")
         self._r = positive_int(r, "r")

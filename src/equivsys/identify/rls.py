@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from equivsys.identify import _kernel_choice as _choice
 from equivsys.identify import _rls_kernels
 from equivsys.identify.regressor import (
     History,
@@ -150,15 +151,23 @@ class RLS(RecursiveFilter):
         self._initial = self._buf.copy()
         self._oe = regressor == "output-error"
         self._updates = 0
-        self._bind_kernels()
+        self._use_kernels()
 
     def _view(self, name: str) -> np.ndarray:
         off, shape = self._lay[name]
         return self._buf[off:off + int(np.prod(shape))].reshape(shape)
 
-    def _bind_kernels(self) -> None:
-        self._run_k, self._step_k = _rls_kernels.rls_kernels(self._n, self._n_beta, self._m,
-                                                              self._r)
+    def _use_kernels(self, kind: str = "auto", step_min: int = _choice.RLS_STEP_MIN) -> None:
+        """Bind the compiled forms: ``"auto"`` (the rule of
+        :mod:`equivsys.identify._kernel_choice`: the loop form, straight-line code for long
+        records, once ready, or after ``step_min`` streaming updates), or forced
+        ``"specialized"`` (straight-line) or ``"generic"`` (loops); all give the same
+        numbers."""
+        sizes = (self._n, self._n_beta, self._m, self._r)
+        self._bind_choice(_choice.KernelChoice(
+            lambda spec: _rls_kernels.rls_kernels(*sizes, specialize=spec),
+            _rls_kernels.straight_line(*sizes), lambda func: _rls_kernels.rls_ready(*sizes, func),
+            _choice.RLS_RUN_MIN, step_min, kind))
 
     # -- streaming and batch --------------------------------------------------------------
     def update(self, y, u) -> tuple[np.ndarray, np.ndarray]:
@@ -195,6 +204,8 @@ class RLS(RecursiveFilter):
         ya, ua = step_vectors(y, u, self._sample)
         out = np.empty(2 * self._r)
         used = self._step_k(self._buf, ya, ua, out, self._count, self._oe, self._warm)
+        if self._step_left:
+            self._count_down()
         if used < 0:  # wrong shape or non-finite: nothing changed; raise the validator's error
             self._sample(y, u)
             raise ValueError("y, u: entries must be finite")  # pragma: no cover
@@ -231,8 +242,9 @@ class RLS(RecursiveFilter):
         H_beta = np.empty((N, self._n_beta * self._r * self._m))
         H_yp = np.empty((N, self._r))
         H_err = np.empty((N, self._r))
-        ups = self._run_k(Y, U, self._buf, self._count, self._oe, self._warm, H_alpha, H_beta,
-                          H_yp, H_err)
+        run_k = self._choice.run_kernel(N)
+        ups = run_k(Y, U, self._buf, self._count, self._oe, self._warm, H_alpha, H_beta, H_yp,
+                    H_err)
         self._count += N
         self._updates += ups
         beta = H_beta.reshape((N, self._n_beta, self._r, self._m))
