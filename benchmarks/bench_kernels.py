@@ -9,7 +9,12 @@ Printed ratios:
 
 * ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
   target <= 1.3;
-* ``LMS.update()`` given Python lists (and floats) / given float64 arrays, target <= 3.
+* ``LMS.update()`` given Python lists (and floats) / given float64 arrays, target <= 3;
+* the break-even record length of the size-specialized kernels (compile seconds / seconds saved
+  per sample), behind the thresholds of ``equivsys.identify._kernel_choice``.
+
+The kernel tables time the size-specialized kernels: the benchmark compiles them first, so the
+filters' rule (docs/performance.md, "Which kernel") takes them.
 
 Results go to benchmarks/results.json (atomically) with the machine's description;
 readme_section.py turns that file into the README's performance section.
@@ -309,7 +314,7 @@ def _forced(make, kind):
     return f
 
 
-def saved_ns(kind: str, n: int, m: int, r: int, N: int = 200_000) -> dict:
+def saved_ns(kind: str, n: int, m: int, r: int, N: int = 100_000) -> dict:
     """ns per sample of ``run()`` (history "none" for LMS) and of ``update()`` with the
     specialized and the generic form forced, on a record of N samples."""
     from equivsys.identify import LMS, RLS
@@ -427,6 +432,17 @@ def run() -> str:
     lines.append("redesign (realize + K + C + F) ms: p50 / p99 / max")
     for n, v in rd.items():
         lines.append(f"  n={n:>2}: {v['p50']:.3f} / {v['p99']:.3f} / {v['max']:.3f}")
+    rule = specialization_rule()
+    data["specialization_rule"] = rule
+    lines.append("specialized kernel or generic (equivsys.identify._kernel_choice): compile CPU s "
+                 "beyond the generic form, ns/sample of run() and update() specialized / "
+                 "generic, and the break-even (compile s / s saved per sample)")
+    for key, v in rule.items():
+        lines.append(f"  {key}: compile +{v['compile_extra_s']:.2f} s; run "
+                     f"{v['run_specialized_ns']:.0f} / {v['run_generic_ns']:.0f} ns -> pays after "
+                     f"{v['run_break_even']:.2g} samples; update {v['update_specialized_ns']:.0f} "
+                     f"/ {v['update_generic_ns']:.0f} ns -> pays after "
+                     f"{v['update_break_even']:.2g} calls")
     j = jit_first_call()
     data["jit"] = j
     lines.append(f"JIT first call LMS(6,2,2) run+update in a fresh process: cold {j['cold_s']:.2f}"

@@ -21,7 +21,9 @@ LMS loop calls it: the record loop :func:`lms_run`, the streaming step, the adap
 controller's compiled step; the size-specialized kernels (straight-line code for small sizes,
 every coefficient and stored regressor a local scalar) and the batch engine
 (:mod:`equivsys.identify.batch`) are generated from its source by :mod:`equivsys._codegen`,
-so all of them are bit-identical (tests/identify/test_kernels_specialized.py).
+so all of them are bit-identical (tests/identify/test_kernels_specialized.py). Which of the
+generated and the generic kernels a filter runs is the rule of
+:mod:`equivsys.identify._kernel_choice`.
 """
 
 from __future__ import annotations
