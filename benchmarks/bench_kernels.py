@@ -109,11 +109,11 @@ def kernel_ns(n, m, r, N=N_REC) -> dict:
     """ns/sample of the generated kernel alone (every parameter recorded, no check: the work
     of the C reference) and of ``LMS.run()`` on fresh default filters (divergence check on),
     with ``history="all"`` and ``history="none"``."""
-    from equivsys.identify import LMS, _kernels
+    from equivsys.identify import LMS, _kernels, _lms_generated
 
     rng = np.random.default_rng(0)
     Y, U = rng.standard_normal((N, r)) - 0.0, rng.standard_normal((N, m))
-    run_k, _ = _kernels.lms_kernels(0, n, n, m, r)
+    run_k, _ = _lms_generated.lms_kernels(0, n, n, m, r)
     H = (np.zeros((N, n)), np.zeros((N, n, r, m)), np.zeros((N, r)), np.zeros((N, r)))
     z = lambda *s: np.zeros(s)  # noqa: E731
     opt = np.zeros(_kernels.N_OPT, dtype=np.int64)
@@ -270,12 +270,12 @@ def jit_first_call() -> dict:
 _COMPILE = """
 import sys, time
 import numpy as np
-from equivsys.identify import _kernels, _rls_kernels
+from equivsys.identify import _kernels, _lms_generated
 kind, spec, n, m, r = sys.argv[1], sys.argv[2] == "1", *map(int, sys.argv[3:6])
 if kind == "lms":
     _kernels.lms_run  # the generic kernels load (compiled once for all sizes) before timing
     t = time.process_time()
-    run, step = _kernels.lms_kernels(0, n, n, m, r, specialize=spec)
+    run, step = _lms_generated.lms_kernels(0, n, n, m, r, specialize=spec)
     if spec:
         from equivsys.identify import LMS
         f = LMS(n, m, r)

@@ -11,7 +11,7 @@ kernel") is checked at the end.
 import numpy as np
 import pytest
 
-from equivsys.identify import IMLMS, LMS, _kernel_choice, _kernels
+from equivsys.identify import IMLMS, LMS, _kernel_choice, _kernels, _lms_generated
 
 SIZES = [(1, 1, 1), (2, 2, 2), (3, 1, 2)]
 
@@ -97,8 +97,8 @@ def test_update_rejects_bad_samples_without_state_change():
 
 
 def test_generic_fallback_for_large_sizes():
-    assert not _kernels.lms_specializable(0, 40, 40, 2, 2)
-    run, step = _kernels.lms_kernels(0, 40, 40, 2, 2)
+    assert not _lms_generated.lms_specializable(0, 40, 40, 2, 2)
+    run, step = _lms_generated.lms_kernels(0, 40, 40, 2, 2)
     assert run is _kernels.lms_run
 
 
@@ -130,12 +130,12 @@ def test_short_record_does_not_compile_a_new_specialized_kernel(tmp_path, monkey
     even loaded (its compilation, seconds, is what the rule avoids)."""
     monkeypatch.setenv("EQUIVSYS_KERNEL_DIR", str(tmp_path))
     sizes = (0, 5, 1, 1, 3)
-    stem, src = _kernels._lms_stem(*sizes), _kernels._lms_source(*sizes)
+    stem, src = _lms_generated.stem(*sizes), _lms_generated._lms_source(*sizes)
     from equivsys._codegen import loaded_module
 
     if loaded_module(stem, src) is not None:
         pytest.skip("this size was compiled earlier in this process")
-    assert not _kernels.lms_ready(*sizes, "run")
+    assert not _lms_generated.lms_ready(*sizes, "run")
     Y, U = _data(300, 1, 3)
     f = LMS(5, 1, 3, n_beta=1, mu=0.01)
     h = f.run(Y, U)
@@ -149,7 +149,7 @@ def test_short_record_does_not_compile_a_new_specialized_kernel(tmp_path, monkey
 def test_ready_once_compiled_in_this_process():
     f = _specialized(LMS(2, 2, 2, mu=0.01))
     f.run(*_data(20, 2, 2))
-    assert _kernels.lms_ready(0, 2, 2, 2, 2, "run") and _kernels.lms_ready(0, 2, 2, 2, 2, "step")
+    assert all(_lms_generated.lms_ready(0, 2, 2, 2, 2, func) for func in ("run", "step"))
     assert not _kernel_choice.ready("no_such_kernel", "x = 1\n", "run")
 
 
@@ -167,10 +167,10 @@ def test_streaming_switch_to_the_specialized_step_mid_stream_is_bit_identical(ki
     ref = _generic(make())
     h = ref.run(Y, U)
     s = make()
-    gen_step = _kernels.lms_kernels(*sizes, specialize=False)[1]
-    spec_step = _kernels.lms_kernels(*sizes)[1]
+    gen_step = _lms_generated.lms_kernels(*sizes, specialize=False)[1]
+    spec_step = _lms_generated.lms_kernels(*sizes)[1]
     s._bind_choice(_kernel_choice.KernelChoice(
-        lambda spec: _kernels.lms_kernels(*sizes, specialize=spec), True, lambda f: False,
+        lambda spec: _lms_generated.lms_kernels(*sizes, specialize=spec), True, lambda f: False,
         10**9, 101))
     for k in range(300):
         assert (s._step_k is spec_step) == (k >= 101)

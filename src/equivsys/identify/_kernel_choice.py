@@ -6,7 +6,7 @@ tests/identify/test_rls.py):
 
 * the **size-specialized** form: code generated for one size (straight-line code, every weight
   and stored regressor a local scalar): the LMS/IMLMS kernels of
-  :func:`equivsys.identify._kernels.lms_kernels` and RLS's straight-line form
+  :func:`equivsys.identify._lms_generated.lms_kernels` and RLS's straight-line form
   (:func:`equivsys.identify._rls_kernels.rls_kernels`). It saves tens of ns per sample, but
   each new size costs a compilation of seconds;
 * the **generic** form: LMS/IMLMS's loops over any size, compiled once for all sizes

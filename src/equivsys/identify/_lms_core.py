@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from equivsys.identify import _kernel_choice as _choice
-from equivsys.identify import _kernels
+from equivsys.identify import _kernels, _lms_generated
 from equivsys.identify import _lms_state as _state
 from equivsys.identify._lms_options import (
     DIVERGENCE_BOUND,
@@ -98,8 +98,9 @@ class _LmsCore(RecursiveFilter):
         numbers."""
         sizes = self._sizes
         self._bind_choice(_choice.KernelChoice(
-            lambda spec: _kernels.lms_kernels(*sizes, specialize=spec),
-            _kernels.lms_specializable(*sizes), lambda func: _kernels.lms_ready(*sizes, func),
+            lambda spec: _lms_generated.lms_kernels(*sizes, specialize=spec),
+            _lms_generated.lms_specializable(*sizes),
+            lambda func: _lms_generated.lms_ready(*sizes, func),
             _choice.LMS_RUN_MIN, step_min, kind))
 
     def _set_ratio(self) -> None:

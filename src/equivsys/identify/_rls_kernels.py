@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from equivsys.identify._kernels import VEC_IN, _load_source
+from equivsys.identify._rls_straight import straight_source
 
 __all__ = ["rls_layout", "rls_kernels", "rls_ready", "straight_line", "RANK_TOL",
            "STEP_SIGNATURE"]
@@ -340,9 +341,11 @@ def straight_line(n: int, nb_: int, m: int, r: int) -> bool:
 def _source(n: int, nb_: int, m: int, r: int, straight: bool) -> tuple[str, str]:
     """``(stem, source)`` of the straight-line or the loop form."""
     if straight:
-        from equivsys.identify._rls_straight import straight_source
-
-        return f"rls_sl_{n}_{nb_}_{m}_{r}", straight_source(n, nb_, m, r)
+        prelude = (_header(n, nb_, m, r, "straight-line")
+                   + _functions(_absorb, _finish, _init_sample))
+        return f"rls_sl_{n}_{nb_}_{m}_{r}", straight_source(
+            n, nb_, m, r, rls_layout(n, nb_, m, r), prelude, _JIT,
+            _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE}, "))
     return f"rls_lp_{n}_{nb_}_{m}_{r}", _loops_source(n, nb_, m, r)
 
 

@@ -3,24 +3,14 @@
 The statements of one sample of ``_sample_loops`` (same operations, same order), written out
 for one size with every coefficient, store entry and covariance factor in a local scalar; the
 exact-start functions (``_absorb``, ``_finish``, ``_init_sample``) are copied verbatim, as in
-the loop form.
+the loop form; :mod:`equivsys.identify._rls_kernels` passes them in (with the layout and the
+decorators), so that this module imports nothing of it.
 """
 
 from __future__ import annotations
 
-from equivsys.identify._rls_kernels import (
-    _JIT,
-    STEP_SIGNATURE,
-    _absorb,
-    _finish,
-    _functions,
-    _header,
-    _init_sample,
-    rls_layout,
-)
 
-
-def _straight_body(n, nb_, m, r, yv, uv) -> list[str]:
+def _straight_body(lay, n, nb_, m, r, yv, uv) -> list[str]:
     """Statements of one sample with every state entry in a local (order of _sample_loops).
 
     Locals: ``t{a}`` theta, ``u{i}_{j}`` U (i < j), ``d{a}`` D, ``x{i}_{l}`` XS, ``v{i}_{j}``
@@ -93,12 +83,12 @@ def _straight_body(n, nb_, m, r, yv, uv) -> list[str]:
     add("    else:")
     add(f"        phi = np.empty({nt})")
     add(f"        ybuf = np.empty({r})")
-    for _name, loc, idx in _store_slots(n, nb_, m, r):
+    for _name, loc, idx in _store_slots(lay, n, nb_, m, r):
         add(f"        buf[{idx}] = {loc}")
     for l in range(r):
         add(f"        ybuf[{l}] = {yv(l)}")
     add("        if _init_sample(buf, phi, ybuf):")
-    for _name, loc, idx in _state_slots(n, nb_, m, r):
+    for _name, loc, idx in _state_slots(lay, n, nb_, m, r):
         add(f"            {loc} = buf[{idx}]")
     for l in range(r):
         for i in range(n - 1, 0, -1):
@@ -114,8 +104,7 @@ def _straight_body(n, nb_, m, r, yv, uv) -> list[str]:
     return L
 
 
-def _store_slots(n, nb_, m, r):
-    lay = rls_layout(n, nb_, m, r)
+def _store_slots(lay, n, nb_, m, r):
     for i in range(n):
         for l in range(r):
             yield "XS", f"x{i}_{l}", lay["XS"][0] + i * r + l
@@ -124,9 +113,8 @@ def _store_slots(n, nb_, m, r):
             yield "US", f"v{i}_{j}", lay["US"][0] + i * m + j
 
 
-def _state_slots(n, nb_, m, r):
+def _state_slots(lay, n, nb_, m, r):
     """The locals reloaded after the exact start (estimate, factors, windup limit, flag)."""
-    lay = rls_layout(n, nb_, m, r)
     nt = lay["nt"]
     for a in range(nt):
         yield "theta", f"t{a}", lay["theta"][0] + a
@@ -138,12 +126,11 @@ def _state_slots(n, nb_, m, r):
     yield "init", "ini", lay["init"][0]
 
 
-def _all_slots(n, nb_, m, r):
+def _all_slots(lay, n, nb_, m, r):
     """(local, buffer index, written back) for every scalar the straight-line code keeps."""
-    lay = rls_layout(n, nb_, m, r)
-    for _, loc, idx in _state_slots(n, nb_, m, r):
+    for _, loc, idx in _state_slots(lay, n, nb_, m, r):
         yield loc, idx, True
-    for _, loc, idx in _store_slots(n, nb_, m, r):
+    for _, loc, idx in _store_slots(lay, n, nb_, m, r):
         yield loc, idx, True
     for l in range(r):
         yield f"sr{l}", lay["ysr"][0] + l, False
@@ -154,20 +141,24 @@ def _all_slots(n, nb_, m, r):
         yield s, lay[s][0], False
 
 
-def straight_source(n, nb_, m, r) -> str:
-    """Source of the straight-line module (``run`` and ``step``) for these sizes."""
+def straight_source(n, nb_, m, r, lay, prelude, jit, step_jit) -> str:
+    """Source of the straight-line module (``run`` and ``step``) for these sizes.
+
+    ``lay`` is the packed layout (``rls_layout``), ``prelude`` the module's first lines (the
+    sizes and offsets, and the exact-start functions), ``jit`` and ``step_jit`` the decorators
+    of ``run`` and of the fixed-signature ``step``.
+    """
     nt = n + nb_ * r * m
-    S = _header(n, nb_, m, r, "straight-line")
-    S += _functions(_absorb, _finish, _init_sample)
-    loads = [f"    {loc} = buf[{idx}]" for loc, idx, _ in _all_slots(n, nb_, m, r)]
-    saves = [f"    buf[{idx}] = {loc}" for loc, idx, w in _all_slots(n, nb_, m, r) if w]
+    S = list(prelude)
+    loads = [f"    {loc} = buf[{idx}]" for loc, idx, _ in _all_slots(lay, n, nb_, m, r)]
+    saves = [f"    buf[{idx}] = {loc}" for loc, idx, w in _all_slots(lay, n, nb_, m, r) if w]
     zeros = [f"    K{a} = 0.0" for a in range(nt)]
-    S += ["", _JIT,
+    S += ["", jit,
           "def run(Y, U, buf, count0, output_error, warm, H_alpha, H_beta, H_yp, H_err):",
           "    N = Y.shape[0]", "    n_up = 0"] + loads + zeros
     S.append("    for k in range(N):")
     S.append("        cnt = count0 + k")
-    S += ["        " + s for s in _straight_body(n, nb_, m, r, lambda l: f"Y[k, {l}]",
+    S += ["        " + s for s in _straight_body(lay, n, nb_, m, r, lambda l: f"Y[k, {l}]",
                                                  lambda j: f"U[k, {j}]")]
     S.append("        n_up += used")
     for a in range(nt):
@@ -177,7 +168,7 @@ def straight_source(n, nb_, m, r) -> str:
         S += [f"        ypl = yp{l} * st{l}", f"        H_yp[k, {l}] = ypl",
               f"        H_err[k, {l}] = Y[k, {l}] - ypl"]
     S += saves + ["    return n_up", "", "",
-                  _JIT.replace("@nb.njit(", f"@nb.njit({STEP_SIGNATURE}, "),
+                  step_jit,
                   "def step(buf, y, u, out, count, output_error, warm):",
                   f"    if y.shape[0] != {r} or u.shape[0] != {m} or out.shape[0] < {2 * r}:",
                   "        return -1",
@@ -187,7 +178,7 @@ def straight_source(n, nb_, m, r) -> str:
                   "            return -1",
                   "    cnt = count"]
     S += loads + zeros
-    S += ["    " + s for s in _straight_body(n, nb_, m, r, lambda l: f"y[{l}]",
+    S += ["    " + s for s in _straight_body(lay, n, nb_, m, r, lambda l: f"y[{l}]",
                                              lambda j: f"u[{j}]")]
     for l in range(r):
         S += [f"    ypl = yp{l} * st{l}", f"    out[{l}] = ypl", f"    out[{r + l}] = y[{l}] - ypl"]
