@@ -191,6 +191,7 @@ class _LmsCore(RecursiveFilter):
 
         Examples
         --------
+        >>> from equivsys.identify import LMS
         >>> f = LMS(1, mu=0.1)
         >>> y_pred, err = f.update(1.0, 0.5)
         >>> y_pred.tolist(), err.tolist(), f.samples
@@ -233,6 +234,7 @@ class _LmsCore(RecursiveFilter):
         Examples
         --------
         >>> import numpy as np
+        >>> from equivsys.identify import LMS
         >>> rng = np.random.default_rng(0)
         >>> u = rng.standard_normal(500); y = np.zeros(500)
         >>> for k in range(1, 500): y[k] = 0.9 * y[k - 1] + 0.4 * u[k - 1]
