@@ -1,6 +1,20 @@
-"""The fault matrix: every adaptive built-in scenario x every fault, with the
-protective rules on, over a short horizon. `FAULTS` is the table docs/faults.md is generated
-from (`python -m tests.faults.matrix > docs/faults.md`)."""
+"""The fault matrix: every adaptive built-in scenario x every fault, with the protective rules
+on, over a short horizon; and the noise sweep: every adaptive built-in scenario x white sensor
+noise at three levels x five seeds, over the whole scenario, protective rules as the scenario
+sets them. `FAULTS`, `OUTCOMES`, `NOISE_SIGMA_C`, `NOISE_DIVERGED` and `ABLATION` are what
+docs/faults.md is generated from (`python -m tests.faults.matrix > docs/faults.md`);
+`NOISE_SIGMA_C`, `NOISE_DIVERGED` and `ABLATION` are measured by `python
+research/noise_sweep.py`."""
+
+import copy
+
+import numpy as np
+
+from equivsys.controller.limits import EXTREME_FACTOR
+from equivsys.scenarios import load_scenario, validate
+from equivsys.scenarios.build import build_simulation
+from equivsys.scenarios.closed_loop import finish_closed_loop
+from equivsys.scenarios.verdict import divergence, verdict_y_limit
 
 SCENARIOS = ["helicopter-failure", "helicopter-failure-batch-ls", "spacecraft-model-building",
              "spacecraft-mimo", "spacecraft-lms-2", "spacecraft-lms-3",
@@ -36,7 +50,7 @@ FAULTS = {
         {"sensor_faults": [{"kind": "bias", "t0": T0, "value": 0.05}]},
         set(),
         "a .05 bias from 40 s offsets the loop (the scheme does not model bias, VI-C); the run "
-        "goes on (the MIMO spacecraft, whose identification it upsets, is lost)."),
+        "goes on (the identification it upsets fails the install checks and is refused)."),
     "actuator saturation": (
         {"faults": [{"t": T0, "u_min": -0.2, "u_max": 0.2}]},
         {"protect"},
@@ -54,7 +68,7 @@ FAULTS = {
         set(),
         "the control influence drops 30 % at 40 s (for the helicopter, after its halving at "
         "25 s: .35 of nominal, past the thesis's stability limit, so control is lost); the "
-        "other loops stay closed."),
+        "other loops stay closed (an update identified across the jump is refused or undone)."),
     "scaling off by 1e3": (
         {"faults": [{"t": T0, "B_scale": 1000.0}]},
         {"protect", "loss-of-control"},
@@ -65,7 +79,9 @@ FAULTS = {
 
 
 #: Outcome of every cell, measured and pinned ("finished" or "loss of control": the run ended
-#: cleanly with a loss-of-control event). Regenerate deliberately when behaviour changes.
+#: cleanly with a loss-of-control event). Regenerate deliberately when behaviour changes. (The
+#: install checks turned five losses into finished runs: spacecraft-model-building / dropout,
+#: spacecraft-mimo and spacecraft-lms-2 / bias step, spacecraft-lms-2 and -3 / parameter jump.)
 OUTCOMES = {
     ('helicopter-failure', 'sensor dropout'): 'loss of control',
     ('helicopter-failure', 'stuck sensor'): 'loss of control',
@@ -83,7 +99,7 @@ OUTCOMES = {
     ('helicopter-failure-batch-ls', 'actuator sign flip'): 'loss of control',
     ('helicopter-failure-batch-ls', 'plant parameter jump'): 'loss of control',
     ('helicopter-failure-batch-ls', 'scaling off by 1e3'): 'loss of control',
-    ('spacecraft-model-building', 'sensor dropout'): 'loss of control',
+    ('spacecraft-model-building', 'sensor dropout'): 'finished',
     ('spacecraft-model-building', 'stuck sensor'): 'loss of control',
     ('spacecraft-model-building', 'spike 1e6'): 'finished',
     ('spacecraft-model-building', 'sensor bias step'): 'finished',
@@ -94,7 +110,7 @@ OUTCOMES = {
     ('spacecraft-mimo', 'sensor dropout'): 'finished',
     ('spacecraft-mimo', 'stuck sensor'): 'loss of control',
     ('spacecraft-mimo', 'spike 1e6'): 'finished',
-    ('spacecraft-mimo', 'sensor bias step'): 'loss of control',
+    ('spacecraft-mimo', 'sensor bias step'): 'finished',
     ('spacecraft-mimo', 'actuator saturation'): 'finished',
     ('spacecraft-mimo', 'actuator sign flip'): 'loss of control',
     ('spacecraft-mimo', 'plant parameter jump'): 'finished',
@@ -136,6 +152,273 @@ OUTCOMES = {
 }
 
 
+# -- the noise sweep ----------------------------------------------------------------------------
+#: White sensor noise of each sweep cell, as a fraction of the scenario's command amplitude
+#: y_amp (0.04 %, 0.4 %, 4 %), and the seeds of each.
+NOISE_FRACTIONS = (0.0004, 0.004, 0.04)
+NOISE_SEEDS = (1, 2, 3, 4, 5)
+
+#: Why the cells of a scenario diverge (every cell not in NOISE_DIVERGED must not diverge).
+NOISE_DIVERGED_WHY = {
+    "spacecraft-mimo": (
+        "the scenario's initial compensator (designed on the exact rigid body) is unstable on "
+        "the true plant (loop radius 1.0021 per sample). Under noise the IMLMS's flexible "
+        "modes are equation-error biased (at the first decision, 1.04 rad/s noise-free, 2.1 at "
+        "0.04 %, 18 at 0.4 %, 46 at 4 %: the known denominator's second difference multiplies "
+        "the noise's variance by 6 and the 1 rad/s mode's power by (omega T)^2 = .0025) and "
+        "fail the output-error validation; the rigid-body loop is kept and drifts out, max "
+        "|y| 4.6 to 5.4 at 150 s against y_limit = 10 y_amp = 5, so a cell diverges or not "
+        "by where the drift stands when the run ends. Tried and not kept: a longer "
+        "identification before the first install (the bias grows with time: at 0.04 % the "
+        "identified frequency rises steadily from 0.9 to 3.3 rad/s over 130 s); an "
+        "output-error refit of the refused mode over the recorded window (it finds the true "
+        "1.00 rad/s at every noise level, but the compensator designed on the refit mode is "
+        "undone by the probation within 3 to 9 s and the runs then diverge further, max |y| "
+        "27 to 75; why that design fails was not found); a looser validation (0.95, the "
+        "ablation below), which accepts the biased 0.04 % modes and holds those 5 cells "
+        "(max |y| 0.80, as noise-free) but installs worse modes in spacecraft-model-building "
+        "at 0.4 % (max |y| 2.0 to 2.6 instead of 0.62, sigma_c 1.6 to 2.1 times larger)")}
+
+#: The cells whose record diverged, with the kind of the verdict's reason
+#: (:func:`verdict_kind`; research/noise_sweep.py pins it).
+# NOISE_DIVERGED:begin
+NOISE_DIVERGED: dict = {
+    ('spacecraft-mimo', 0.0004, 1): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 2): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 3): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 4): 'max |y|',
+    ('spacecraft-mimo', 0.0004, 5): 'max |y|',
+    ('spacecraft-mimo', 0.004, 1): 'max |y|',
+    ('spacecraft-mimo', 0.004, 3): 'max |y|',
+    ('spacecraft-mimo', 0.004, 4): 'max |y|',
+    ('spacecraft-mimo', 0.004, 5): 'max |y|',
+    ('spacecraft-mimo', 0.04, 4): 'max |y|',
+    ('spacecraft-mimo', 0.04, 5): 'max |y|',
+}
+# NOISE_DIVERGED:end
+
+
+def verdict_kind(why: str | None) -> str | None:
+    """The kind of a divergence reason of :func:`equivsys.scenarios.verdict.divergence`."""
+    if why is None:
+        return None
+    for kind in ("loss of control", "max |y|", "the tracking error"):
+        if why.startswith(kind):
+            return kind
+    raise ValueError(f"unknown divergence reason: {why!r}")
+
+
+#: sigma_c of every cell with the defaults (research/noise_sweep.py pins it).
+# NOISE_SIGMA_C:begin
+NOISE_SIGMA_C = {
+    ('helicopter-failure', 0.0004, 1): 0.12716227856732235,
+    ('helicopter-failure', 0.0004, 2): 0.12716656728518558,
+    ('helicopter-failure', 0.0004, 3): 0.12714876367034073,
+    ('helicopter-failure', 0.0004, 4): 0.12715581545900304,
+    ('helicopter-failure', 0.0004, 5): 0.12716189098361572,
+    ('helicopter-failure', 0.004, 1): 0.12678806420598643,
+    ('helicopter-failure', 0.004, 2): 0.12673569470104798,
+    ('helicopter-failure', 0.004, 3): 0.1265521439522854,
+    ('helicopter-failure', 0.004, 4): 0.12667312732332964,
+    ('helicopter-failure', 0.004, 5): 0.12666169829316887,
+    ('helicopter-failure', 0.04, 1): 0.18959301967167644,
+    ('helicopter-failure', 0.04, 2): 0.18822775021917262,
+    ('helicopter-failure', 0.04, 3): 0.1870225165874714,
+    ('helicopter-failure', 0.04, 4): 0.18679798838391068,
+    ('helicopter-failure', 0.04, 5): 0.18728454915733553,
+    ('helicopter-failure-batch-ls', 0.0004, 1): 0.1246767630454592,
+    ('helicopter-failure-batch-ls', 0.0004, 2): 0.12461461550227611,
+    ('helicopter-failure-batch-ls', 0.0004, 3): 0.12464629463466295,
+    ('helicopter-failure-batch-ls', 0.0004, 4): 0.12467647236444816,
+    ('helicopter-failure-batch-ls', 0.0004, 5): 0.12461022057932813,
+    ('helicopter-failure-batch-ls', 0.004, 1): 0.12544473497443648,
+    ('helicopter-failure-batch-ls', 0.004, 2): 0.12471603929714213,
+    ('helicopter-failure-batch-ls', 0.004, 3): 0.12514149038149575,
+    ('helicopter-failure-batch-ls', 0.004, 4): 0.12547667183172115,
+    ('helicopter-failure-batch-ls', 0.004, 5): 0.12471035958886612,
+    ('helicopter-failure-batch-ls', 0.04, 1): 0.18959301967167644,
+    ('helicopter-failure-batch-ls', 0.04, 2): 0.18822775021917262,
+    ('helicopter-failure-batch-ls', 0.04, 3): 0.1870225165874714,
+    ('helicopter-failure-batch-ls', 0.04, 4): 0.18679798838391068,
+    ('helicopter-failure-batch-ls', 0.04, 5): 0.18728454915733553,
+    ('spacecraft-model-building', 0.0004, 1): 0.18004147864001074,
+    ('spacecraft-model-building', 0.0004, 2): 0.18072360744100296,
+    ('spacecraft-model-building', 0.0004, 3): 0.18063763239370886,
+    ('spacecraft-model-building', 0.0004, 4): 0.179256628061048,
+    ('spacecraft-model-building', 0.0004, 5): 0.18065579364124543,
+    ('spacecraft-model-building', 0.004, 1): 0.17833032836895393,
+    ('spacecraft-model-building', 0.004, 2): 0.17827969577807404,
+    ('spacecraft-model-building', 0.004, 3): 0.17835737656933717,
+    ('spacecraft-model-building', 0.004, 4): 0.17822807921887385,
+    ('spacecraft-model-building', 0.004, 5): 0.1784219492256557,
+    ('spacecraft-model-building', 0.04, 1): 0.18047157653691367,
+    ('spacecraft-model-building', 0.04, 2): 0.17938238874511944,
+    ('spacecraft-model-building', 0.04, 3): 0.18004275631182973,
+    ('spacecraft-model-building', 0.04, 4): 0.17939900853836158,
+    ('spacecraft-model-building', 0.04, 5): 0.18066955596711862,
+    ('spacecraft-mimo', 0.0004, 1): 1.4287085026837405,
+    ('spacecraft-mimo', 0.0004, 2): 1.424885368269497,
+    ('spacecraft-mimo', 0.0004, 3): 1.427760477430763,
+    ('spacecraft-mimo', 0.0004, 4): 1.4301132992137122,
+    ('spacecraft-mimo', 0.0004, 5): 1.4300722799965895,
+    ('spacecraft-mimo', 0.004, 1): 1.420380513591905,
+    ('spacecraft-mimo', 0.004, 2): 1.3825579838527589,
+    ('spacecraft-mimo', 0.004, 3): 1.4110264169244733,
+    ('spacecraft-mimo', 0.004, 4): 1.4348214134523982,
+    ('spacecraft-mimo', 0.004, 5): 1.434122004919642,
+    ('spacecraft-mimo', 0.04, 1): 1.3399872979972474,
+    ('spacecraft-mimo', 0.04, 2): 1.0216037278274668,
+    ('spacecraft-mimo', 0.04, 3): 1.2610284421855793,
+    ('spacecraft-mimo', 0.04, 4): 1.5215085848086014,
+    ('spacecraft-mimo', 0.04, 5): 1.4871412043983157,
+    ('spacecraft-lms-2', 0.0004, 1): 0.17975436648048262,
+    ('spacecraft-lms-2', 0.0004, 2): 0.17956839503022268,
+    ('spacecraft-lms-2', 0.0004, 3): 0.17927545010102539,
+    ('spacecraft-lms-2', 0.0004, 4): 0.17953911056294514,
+    ('spacecraft-lms-2', 0.0004, 5): 0.1794945027214156,
+    ('spacecraft-lms-2', 0.004, 1): 0.1813290582640264,
+    ('spacecraft-lms-2', 0.004, 2): 0.179667690202641,
+    ('spacecraft-lms-2', 0.004, 3): 0.176475861355852,
+    ('spacecraft-lms-2', 0.004, 4): 0.1794084329823744,
+    ('spacecraft-lms-2', 0.004, 5): 0.17886547011725168,
+    ('spacecraft-lms-2', 0.04, 1): 0.24495032512511303,
+    ('spacecraft-lms-2', 0.04, 2): 0.18176966901780103,
+    ('spacecraft-lms-2', 0.04, 3): 0.1816648506954418,
+    ('spacecraft-lms-2', 0.04, 4): 0.1806765095942948,
+    ('spacecraft-lms-2', 0.04, 5): 0.25450334393808893,
+    ('spacecraft-lms-3', 0.0004, 1): 0.17124151925430445,
+    ('spacecraft-lms-3', 0.0004, 2): 0.17118187872323473,
+    ('spacecraft-lms-3', 0.0004, 3): 0.171162170805646,
+    ('spacecraft-lms-3', 0.0004, 4): 0.17115076264042997,
+    ('spacecraft-lms-3', 0.0004, 5): 0.17117283155736424,
+    ('spacecraft-lms-3', 0.004, 1): 0.17430297813705306,
+    ('spacecraft-lms-3', 0.004, 2): 0.1713657609512056,
+    ('spacecraft-lms-3', 0.004, 3): 0.1753010024755467,
+    ('spacecraft-lms-3', 0.004, 4): 0.17099378886968228,
+    ('spacecraft-lms-3', 0.004, 5): 0.17111535656174007,
+    ('spacecraft-lms-3', 0.04, 1): 0.18117265552321132,
+    ('spacecraft-lms-3', 0.04, 2): 0.18176966901780103,
+    ('spacecraft-lms-3', 0.04, 3): 0.1816648506954418,
+    ('spacecraft-lms-3', 0.04, 4): 0.1806765095942948,
+    ('spacecraft-lms-3', 0.04, 5): 0.1822525668604423,
+    ('dutch-roll-oscillation-added', 0.0004, 1): 0.12726964164003884,
+    ('dutch-roll-oscillation-added', 0.0004, 2): 0.12726629996686564,
+    ('dutch-roll-oscillation-added', 0.0004, 3): 0.12726034633533076,
+    ('dutch-roll-oscillation-added', 0.0004, 4): 0.1272701326157519,
+    ('dutch-roll-oscillation-added', 0.0004, 5): 0.12726587911782666,
+    ('dutch-roll-oscillation-added', 0.004, 1): 0.12740908035124904,
+    ('dutch-roll-oscillation-added', 0.004, 2): 0.12737874102464108,
+    ('dutch-roll-oscillation-added', 0.004, 3): 0.127316883034971,
+    ('dutch-roll-oscillation-added', 0.004, 4): 0.12741378516963742,
+    ('dutch-roll-oscillation-added', 0.004, 5): 0.12736757565884754,
+    ('dutch-roll-oscillation-added', 0.04, 1): 0.13567895597315138,
+    ('dutch-roll-oscillation-added', 0.04, 2): 0.1356799359504564,
+    ('dutch-roll-oscillation-added', 0.04, 3): 0.13487534009736737,
+    ('dutch-roll-oscillation-added', 0.04, 4): 0.13570440202950648,
+    ('dutch-roll-oscillation-added', 0.04, 5): 0.13491956012134837,
+    ('dutch-roll-oscillation-classified', 0.0004, 1): 0.12726964164003884,
+    ('dutch-roll-oscillation-classified', 0.0004, 2): 0.12726629996686564,
+    ('dutch-roll-oscillation-classified', 0.0004, 3): 0.12726034633533076,
+    ('dutch-roll-oscillation-classified', 0.0004, 4): 0.1272701326157519,
+    ('dutch-roll-oscillation-classified', 0.0004, 5): 0.12726587911782666,
+    ('dutch-roll-oscillation-classified', 0.004, 1): 0.12740908035124904,
+    ('dutch-roll-oscillation-classified', 0.004, 2): 0.12737874102464108,
+    ('dutch-roll-oscillation-classified', 0.004, 3): 0.127316883034971,
+    ('dutch-roll-oscillation-classified', 0.004, 4): 0.12741378516963742,
+    ('dutch-roll-oscillation-classified', 0.004, 5): 0.12736757565884754,
+    ('dutch-roll-oscillation-classified', 0.04, 1): 0.13567895597315138,
+    ('dutch-roll-oscillation-classified', 0.04, 2): 0.1356799359504564,
+    ('dutch-roll-oscillation-classified', 0.04, 3): 0.13487534009736737,
+    ('dutch-roll-oscillation-classified', 0.04, 4): 0.13570440202950648,
+    ('dutch-roll-oscillation-classified', 0.04, 5): 0.13491956012134837,
+}
+# NOISE_SIGMA_C:end
+
+#: (setting, what it is, diverged cells of 120, diverged per noise level, noise-free
+#: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
+#: ``python research/noise_sweep.py --ablation``.
+# ABLATION:begin
+ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
+            ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them',  # noqa: E501
+             41, {0.0004: 5, 0.004: 9, 0.04: 27}, 0, {}),
+            ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on",  # noqa: E501
+             21, {0.0004: 5, 0.004: 4, 0.04: 12}, 6, {}),
+            ('without validation', 'output-error validation off', 13, {0.0004: 0, 0.004: 5, 0.04: 8},  # noqa: E501
+             0, {'fallback': 69, 'rejected by current': 8, 'rejected by pole/zero check': 5}),
+            ('looser validation (0.95)', "new model's output error below 0.95 x the current's", 6,
+             {0.0004: 0, 0.004: 4, 0.04: 2}, 0,
+             {'fallback': 12, 'rejected by current': 8, 'rejected by validation': 100}),
+            ('without current-model test', 'current-model loop test off', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 10, 'rejected by validation': 115}),
+            ('without data test', 'identifier-data test off', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
+            ('without stability margin', 'margin 0 (plain < 1)', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,  # noqa: E501
+             {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
+            ('without probation (no fallback)', 'no fallback after installs', 13,
+             {0.0004: 5, 0.004: 4, 0.04: 4}, 0,
+             {'rejected by current': 8, 'rejected by validation': 115}),
+            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 11,  # noqa: E501
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 2,
+             {'fallback': 2,
+              'rejected by current': 13,
+              'rejected by identified': 55,
+              'rejected by validation': 110}),
+            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 11,
+             {0.0004: 5, 0.004: 4, 0.04: 2}, 3,
+             {'fallback': 2,
+              'rejected by current': 8,
+              'rejected by gain margin': 101,
+              'rejected by validation': 115})]
+# ABLATION:end
+
+
+def noise_data(name: str, fraction: float, supervisor=None) -> dict:
+    """The scenario's data with white sensor noise ``fraction * y_amp`` (its own sensor errors
+    kept), and optional ``[supervisor]`` overrides (the ablation)."""
+    d = copy.deepcopy(load_scenario(name).data)
+    d["sensor"] = {**d.get("sensor", {}), "noise_std": fraction * d["command"]["y_amp"]}
+    if supervisor:
+        d["supervisor"].update(supervisor)
+    return d
+
+
+def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
+    """One cell of the noise sweep: the whole scenario with sensor noise, protective rules as
+    the scenario sets them (off in the reproductions). Returns sigma_c (the scenario's own
+    normalization, whole run), max |y|, the summary's verdict (``diverged``: the reason of
+    :func:`equivsys.scenarios.verdict.divergence`, None when the record is stable), that verdict
+    recomputed here from the record and the controller's limits (``recomputed``), and the
+    supervisor's actions."""
+    import warnings
+
+    d = noise_data(name, fraction, supervisor)
+    sc = validate(d, f"{name}+noise {fraction:g}")
+    sim = build_simulation(sc, seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # overflow in a diverged record's metrics
+        sim.run()
+        rec, ctl, metrics = finish_closed_loop(sc, sim)
+    lim = ctl.limits
+    window = max(1, int(round(ctl.cfg.decision_interval_s / ctl.dt)))
+    recomputed = divergence(rec.y, rec.y_com, rec.events,
+                            verdict_y_limit(lim.y_limit, d["command"]["y_amp"]), window,
+                            EXTREME_FACTOR * lim.loss_limit)
+    counts: dict = {}
+    for e in ctl.events:
+        counts[e["kind"]] = counts.get(e["kind"], 0) + 1
+        if e["kind"] == "rejected":  # "add-mode: validation: ...; current: ..." -> the tests
+            for part in e["rule"].split(": ", 1)[-1].split("; "):
+                key = "rejected by " + part.split(":")[0]
+                counts[key] = counts.get(key, 0) + 1
+    return {"sigma_c": float(metrics["sigma_c"]), "max_y": float(np.max(np.abs(rec.y))),
+            "closed_loop_stable": bool(metrics["closed_loop_stable"]),
+            "diverged": metrics["divergence"], "recomputed": recomputed,
+            "events": counts, "u": rec.u.copy(),
+            "event_times": [(e["kind"], float(e["t"])) for e in ctl.events]}
+
+
 def protection(scenario_data) -> dict:
     """Protective-rule overrides (limits from the command amplitude)."""
     y_amp = scenario_data.get("command", {}).get("y_amp", 1.0)
@@ -167,7 +450,81 @@ def markdown() -> str:
               "| fault | " + " | ".join(SCENARIOS) + " |", "|---" * (len(SCENARIOS) + 1) + "|"]
     for name in FAULTS:
         lines.append(f"| {name} | " + " | ".join(OUTCOMES[(s, name)] for s in SCENARIOS) + " |")
+    lines += noise_markdown()
     return "\n".join(lines) + "\n"
+
+
+def noise_markdown() -> list:
+    """The noise sweep's section of docs/faults.md."""
+    pct = ", ".join(f"{100 * f:g} %" for f in NOISE_FRACTIONS)
+    lines = ["", "## Noise sweep", "",
+             f"Every scenario above with white sensor noise at {pct} of its command amplitude "
+             f"y_amp, seeds {NOISE_SEEDS[0]} to {NOISE_SEEDS[-1]}, over its whole duration, "
+             "protective rules as the scenario sets them (off in the reproductions): what "
+             "keeps these runs from diverging is the model-update path alone. "
+             "`tests/faults/test_fault_matrix.py` runs every cell and asserts that it does not "
+             "diverge (the cells listed below excepted) and that its sigma_c is the one "
+             "pinned here. A record is diverged when it has a loss-of-control event, or max "
+             "|y| above y_limit (the controller's; where that is infinite, as in every "
+             "scenario here, the derived default 10 y_amp), or RMS(y_com - y) over the last "
+             "decision interval above 2 x that of the interval before and above the "
+             "command's: the verdict behind `closed_loop_stable` in summary.json "
+             "(`equivsys.scenarios.verdict`, docs/reliability.md), recomputed here from "
+             "each record. The table gives "
+             "sigma_c of the whole run in the scenario's normalization (`[merit]`); measured "
+             "by `python research/noise_sweep.py`.", "",
+             "| scenario | noise | " + " | ".join(f"seed {s}" for s in NOISE_SEEDS) + " |",
+             "|---|---|" + "---|" * len(NOISE_SEEDS)]
+    for name in SCENARIOS:
+        for f in NOISE_FRACTIONS:
+            cells = []
+            for seed in NOISE_SEEDS:
+                v = NOISE_SIGMA_C.get((name, f, seed))
+                cells.append("—" if v is None else f"{v:.4g}")
+            div = [str(seed) for seed in NOISE_SEEDS if (name, f, seed) in NOISE_DIVERGED]
+            mark = f" (diverges: seed {', '.join(div)})" if div else ""
+            lines.append(f"| {name} | {100 * f:g} %{mark} | " + " | ".join(cells) + " |")
+    if NOISE_DIVERGED:
+        lines += ["", "Cells that diverge:", ""]
+        for name, why in NOISE_DIVERGED_WHY.items():
+            cells = [(f, seed, kind) for (n2, f, seed), kind in NOISE_DIVERGED.items()
+                     if n2 == name]
+            if cells:
+                lines.append(f"- `{name}`, {len(cells)} cells ("
+                             + ", ".join(sorted({k for _, _, k in cells}))
+                             + f"): {why}.")
+    if ABLATION:
+        lines += ["", "### Which check does the work", "",
+                  "The sweep again with one setting changed at a time (`python "
+                  "research/noise_sweep.py --ablation`): diverged cells of "
+                  f"{len(SCENARIOS) * len(NOISE_FRACTIONS) * len(NOISE_SEEDS)}, per noise "
+                  "level, the noise-free reproductions whose run changes (of "
+                  f"{len(SCENARIOS)}), and over the sweep the refusals by each install test "
+                  "and the fallbacks of the probation.", "",
+                  "| setting | what | diverged | " + " | ".join(
+                      f"{100 * f:g} %" for f in NOISE_FRACTIONS)
+                  + " | noise-free changed | refusals and fallbacks |",
+                  "|---|---|---|" + "---|" * len(NOISE_FRACTIONS) + "---|---|"]
+        for label, what, n, per, changed, acts in ABLATION:
+            a = ", ".join(f"{k.replace('rejected by ', '')} {v}" for k, v in sorted(
+                acts.items())) or "—"
+            lines.append(f"| {label} | {what} | {n} | " + " | ".join(
+                str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
+        lines += ["", "The output-error validation does the work: without it 13 cells diverge "
+                  "instead of 11 (the thesis's supervisor alone: 41), because the "
+                  "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
+                  "their modes would otherwise be installed: 13 cells at 0.4 % and 4 % instead "
+                  "of 6. At 0.04 % it costs the 5 spacecraft-mimo cells, whose biased modes, "
+                  "installed, hold that loop; with 0.95 instead of 0.8 those 5 hold and no "
+                  "other scenario diverges, at the price of larger excursions in "
+                  "spacecraft-model-building at 0.4 % (the exception above), so 0.8 is kept. "
+                  "The probation saves 2 cells at 4 % (13 diverge without it) and falls back 69 "
+                  "times when the validation is off, catching part of what it lets through. "
+                  "The current-model test, the data test and the stability margin change no "
+                  "cell of this sweep; the identified-model and gain-margin tests, when made "
+                  "to reject, change no cell and alter noise-free reproductions, so they are "
+                  "off (recorded only)."]
+    return lines
 
 
 if __name__ == "__main__":

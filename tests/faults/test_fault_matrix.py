@@ -1,4 +1,4 @@
-"""Fault matrix: see tests/faults/matrix.py and docs/faults.md."""
+"""Fault matrix and noise sweep: see tests/faults/matrix.py and docs/faults.md."""
 
 import copy
 from pathlib import Path
@@ -9,8 +9,23 @@ import pytest
 from equivsys.scenarios import load_scenario, validate
 from equivsys.scenarios.build import build_simulation
 from equivsys.scenarios.closed_loop import finish_closed_loop
+from equivsys.scenarios.verdict import divergence
 
-from .matrix import FAULTS, HORIZON_S, OUTCOMES, SCENARIOS, markdown, protection
+from .matrix import (
+    FAULTS,
+    HORIZON_S,
+    NOISE_DIVERGED,
+    NOISE_DIVERGED_WHY,
+    NOISE_FRACTIONS,
+    NOISE_SIGMA_C,
+    OUTCOMES,
+    SCENARIOS,
+    markdown,
+    noise_data,
+    noise_run,
+    protection,
+    verdict_kind,
+)
 
 
 class Inspect:
@@ -68,3 +83,55 @@ def test_fault_matrix(name, fault):
 def test_docs_faults_md_is_current():
     path = Path(__file__).resolve().parents[2] / "docs" / "faults.md"
     assert path.read_text() == markdown(), "regenerate: python -m tests.faults.matrix"
+
+
+# -- the noise sweep (docs/faults.md, "Noise sweep") -------------------------------------------
+#: The seeds run here (the full sweep, seeds 1 to 5, is research/noise_sweep.py, which pins
+#: NOISE_SIGMA_C): seed 3 is that of finding 1.
+TEST_SEEDS = (1, 3)
+
+
+@pytest.mark.parametrize("fraction", NOISE_FRACTIONS)
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_noise_sweep(name, fraction):
+    """White sensor noise at 0.04 %, 0.4 % and 4 % of y_amp over the whole scenario: the
+    record does not diverge (a loss-of-control event, max |y| above y_limit, or RMS(y_com - y)
+    of the last decision interval above twice the one before and above the command's: the one
+    verdict, equivsys.scenarios.verdict.divergence, with the controller's y_limit or, where
+    that is infinite, 10 y_amp), except the cells pinned in NOISE_DIVERGED; the summary's
+    closed_loop_stable and divergence are that verdict recomputed from the record (so a
+    diverged record is never reported stable); and sigma_c is the pinned one. The pinned
+    cells carry the kind of the verdict's reason, and their scenario the explanation."""
+    for seed in TEST_SEEDS:
+        r = noise_run(name, fraction, seed)
+        assert r["diverged"] == r["recomputed"], (name, fraction, seed)
+        assert r["closed_loop_stable"] == (r["recomputed"] is None), (name, fraction, seed)
+        pinned = NOISE_DIVERGED.get((name, fraction, seed))
+        assert verdict_kind(r["diverged"]) == pinned, (name, fraction, seed, r["diverged"])
+        if pinned is not None:
+            assert name in NOISE_DIVERGED_WHY, name
+        assert r["sigma_c"] == pytest.approx(NOISE_SIGMA_C[(name, fraction, seed)],
+                                             rel=1e-9, abs=1e-12)
+
+
+def test_finding_1_noisy_model_building_stays_bounded():
+    """Finding 1: spacecraft-model-building with [sensor] noise_std = 0.002 (0.4 % of y_amp),
+    seed 3, reached max |y| = 1.1e17 (the add-mode at t = 50 s installed a compensator whose
+    loop with the true plant has spectral radius 1.043; later add-modes installed blocks with
+    Gamma exactly 0) and still reported closed_loop_stable = true. Now every model update that
+    would make things worse is refused or undone: the output stays within twice the command's
+    peak-to-peak range, the tracking error does not grow, and no installed block has Gamma 0."""
+    d = noise_data("spacecraft-model-building", 0.0)
+    d["sensor"] = {**d.get("sensor", {}), "noise_std": 0.002}
+    sc = validate(d, "finding-1")
+    sim = build_simulation(sc, 3)
+    sim.run()
+    rec, ctl, metrics = finish_closed_loop(sc, sim)
+    y_amp = d["command"]["y_amp"]
+    window = int(round(d["supervisor"]["decision_interval_s"] * d["sampling"]["rate_hz"]))
+    # the one verdict, with a y_limit of 4 y_amp (tighter than the default 10 y_amp)
+    assert divergence(rec.y, rec.y_com, rec.events, 4 * y_amp, window) is None
+    assert float(np.max(np.abs(rec.y))) < 4 * y_amp
+    assert metrics["closed_loop_stable"]
+    for block in ctl.model.blocks:
+        assert np.max(np.abs(block.Gamma)) > 0.0

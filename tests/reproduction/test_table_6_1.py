@@ -84,16 +84,24 @@ def test_lms_columns_ordering(vals):
 
 def test_lms_from_zero_is_far_from_the_thesis():
     """Fails without the rigid-body start: the same steps from a zero denominator give an
-    LMS-3 loop far outside .03 of the thesis (or no stable loop at all)."""
+    LMS-3 loop far outside .03 of the thesis (or no stable loop at all).
+
+    The supervisor is chapter V's own (INSTALL_CHECKS_OFF), as in the scenario's noise-free
+    run, which none of the added install checks changes: with them on, the current-model test
+    refuses the from-zero model (its compensator's loop with the current design model has
+    radius 1.00075) and the rigid-body loop stays (sigma_c .176), which says nothing about what
+    the thesis's from-zero LMS-3 column would install."""
     import copy
     import warnings
 
     from equivsys.scenarios import load_scenario, run_scenario
     from equivsys.scenarios.loader import validate
+    from equivsys.supervise.config import INSTALL_CHECKS_OFF
 
     data = copy.deepcopy(load_scenario("spacecraft-lms-3").data)
     assert data["identifier"]["alpha0"][:2] == [2.0, -1.0]  # the rigid body (1 - z^-1)^2
     data["identifier"].pop("alpha0")
+    data["supervisor"].update(INSTALL_CHECKS_OFF)  # the thesis's supervisor (docstring)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_scenario(validate(data, "lms-3-from-zero"))
@@ -131,13 +139,21 @@ def test_converged_order_6_lms_lands_in_the_thesis_lms_3_slot(vals):
     least-squares fit of the 0-50 record (the point the filter converges to; here the true
     ARMA model, whose double pole at z = 1 the modal coordinates keep controllable) gives a
     loop between IMLMS-2 and exact-1, where the thesis puts LMS-3, and within .03 of the
-    thesis's .157. The scenario's 1000-sample LMS gets nowhere near this point."""
+    thesis's .157. The scenario's 1000-sample LMS gets nowhere near this point.
+
+    The supervisor here is chapter V's own (its install checks off, INSTALL_CHECKS_OFF): the
+    stability margin added to the install refuses this model (the double pole at z = 1 gives
+    a design-model loop of radius 0.9996, inside 1 but not 1 - 0.001 inside), and so does the
+    check against the current design model, while the thesis installs exactly this kind of
+    model to fill its LMS-3 slot (section VI-B). The reproduction asks what that install gives,
+    not whether the added checks would allow it."""
     import copy
     import warnings
 
     from equivsys.scenarios import load_scenario, run_scenario
     from equivsys.scenarios.build import build_simulation
     from equivsys.scenarios.loader import validate
+    from equivsys.supervise.config import INSTALL_CHECKS_OFF
 
     sc = load_scenario("spacecraft-lms-3")
     sim = build_simulation(sc, 1)
@@ -149,6 +165,7 @@ def test_converged_order_6_lms_lands_in_the_thesis_lms_3_slot(vals):
     data = copy.deepcopy(sc.data)
     data["identifier"].update(mu_alpha=0.0, mu_beta=0.0, alpha0=th[:n].tolist(),
                               beta0=th[n:].reshape(n, 1, 1).tolist())
+    data["supervisor"].update(INSTALL_CHECKS_OFF)  # the thesis's supervisor (docstring)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_scenario(validate(data, "lms-3-converged"))

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from equivsys.controller import step as _k
+from equivsys.controller.probation import ProbationRecord
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.lms import LmsSnapshot
 from equivsys.probe import probe_schedule
@@ -67,6 +68,8 @@ def controller_state(ctl: Any) -> dict[str, Any]:
         "probe": None if ctl.probe is None else plain(ctl.probe),
         "probe_on": bool(ctl._probe_on_py), "probe_done": bool(ctl._probe_done),
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
+        "probation": ctl._probation.saved(),
+        "y_ref": None if ctl._y_ref is None else np.array(ctl._y_ref, dtype=float),
         "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
                      _index(ctl.events, ctl._protect_episode)],
         "trace_limit": tr["t"].maxlen,
@@ -130,6 +133,8 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
         raise ValueError(f"dt: expected a positive sample period, got {dt}")
     if model.n != comp.n:
         raise ValueError(f"model: has {model.n} states, the compensator {comp.n}")
+    if model.dt != dt:
+        raise ValueError(f"model.dt: {model.dt} differs from the controller's dt {dt}")
     design = r.raw("design")
     if not isinstance(design, dict):
         raise ValueError("design: expected a table")
@@ -152,6 +157,11 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
         ctl._last_good_model = r.obj("last_good_model", "modal-model")
     if ctl._last_good_model.n != ctl._last_good.n:
         raise ValueError("last_good_model: does not match the last good compensator")
+    if ctl._last_good_model.dt != dt:
+        raise ValueError(f"last_good_model.dt: {ctl._last_good_model.dt} differs from the "
+                         f"controller's dt {dt}")
+    if (ctl._last_good.m, ctl._last_good.r) != (comp.m, comp.r):
+        raise ValueError("last_good: its inputs and outputs differ from the compensator's")
     # the identifier's restart point: the same sizes as the identifier
     s0 = r.sub("ident0")
     st = ident.compiled_state
@@ -199,6 +209,9 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     if cin[_k.CI["every"]] != ctl._ci[_k.CI["every"]]:
         raise ValueError("ci: the decision interval does not match the supervisor settings")
     cin[_k.CI["trace_n"]] = 0  # drained when saved
+    if ident.samples > cin[_k.CI["k"]]:
+        raise ValueError(f"identifier.count: {ident.samples} samples, more than the "
+                         f"controller's {int(cin[_k.CI['k']])}")
     ctl._ci[:] = cin
     ctl._last_pred[:] = r.array("last_pred", ctl._last_pred.shape, finite=False)
     ctl._probe_u[:] = r.array("probe_u", ctl._probe_u.shape)
@@ -229,8 +242,23 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     if len({len(v) for v in rows.values()}) > 1:
         raise ValueError("trace: its columns have different lengths")
     ctl._trace_rows = rows
+    ctl._probation.restore(_probation(r))
+    if r.has("y_ref"):
+        ref = r.array("y_ref", (2,))
+        ctl._y_ref = (float(ref[0]), float(ref[1]))
     ctl._sync()
     return ctl
+
+
+def _probation(r: Reader):
+    """The install on probation, from its saved form (None when there is none)."""
+    if not r.has("probation"):
+        return None
+    p = r.sub("probation")
+    action = p.str("action", ("redesign-regulator", "update-model", "add-mode",
+                              "remove-mode"))
+    t0, y_ref, u_ref, rho = (p.float(key, 0.0) for key in ("t0", "y_ref", "u_ref", "rho"))
+    return ProbationRecord(action, t0, y_ref, u_ref, rho, p.float("sigma_i_prev", finite=False))
 
 
 def _probe(raw, m: int, dt: float):

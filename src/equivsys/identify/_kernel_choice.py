@@ -35,7 +35,8 @@ import types
 from collections.abc import Callable
 from typing import Any
 
-from equivsys._codegen import kernel_dir, loaded_module, module_name
+from equivsys._cachedir import kernel_dir
+from equivsys._codegen import loaded_module, module_name
 
 # The thresholds: compile CPU seconds of the specialized form (beyond the generic one) / CPU
 # seconds it saves per sample, measured by ``make bench`` (benchmarks/bench_kernels.py,
