@@ -9,7 +9,12 @@ Printed ratios:
 
 * ``run(history="none")`` of a fresh default LMS (divergence check on) / C without history,
   target <= 1.3;
-* ``LMS.update()`` given Python lists (and floats) / given float64 arrays, target <= 3.
+* ``LMS.update()`` given Python lists (and floats) / given float64 arrays, target <= 3;
+* the break-even record length of the size-specialized kernels (compile seconds / seconds saved
+  per sample), behind the thresholds of ``equivsys.identify._kernel_choice``.
+
+The kernel tables time the size-specialized kernels: the benchmark compiles them first, so the
+filters' rule (docs/performance.md, "Which kernel") takes them.
 
 Results go to benchmarks/results.json (atomically) with the machine's description;
 readme_section.py turns that file into the README's performance section.
@@ -104,11 +109,11 @@ def kernel_ns(n, m, r, N=N_REC) -> dict:
     """ns/sample of the generated kernel alone (every parameter recorded, no check: the work
     of the C reference) and of ``LMS.run()`` on fresh default filters (divergence check on),
     with ``history="all"`` and ``history="none"``."""
-    from equivsys.identify import LMS, _kernels
+    from equivsys.identify import LMS, _kernels, _lms_generated
 
     rng = np.random.default_rng(0)
     Y, U = rng.standard_normal((N, r)) - 0.0, rng.standard_normal((N, m))
-    run_k, _ = _kernels.lms_kernels(0, n, n, m, r)
+    run_k, _ = _lms_generated.lms_kernels(0, n, n, m, r)
     H = (np.zeros((N, n)), np.zeros((N, n, r, m)), np.zeros((N, r)), np.zeros((N, r)))
     z = lambda *s: np.zeros(s)  # noqa: E731
     opt = np.zeros(_kernels.N_OPT, dtype=np.int64)
@@ -262,6 +267,95 @@ def jit_first_call() -> dict:
     return res
 
 
+_COMPILE = """
+import sys, time
+import numpy as np
+from equivsys.identify import _kernels, _lms_generated
+kind, spec, n, m, r = sys.argv[1], sys.argv[2] == "1", *map(int, sys.argv[3:6])
+if kind == "lms":
+    _kernels.lms_run  # the generic kernels load (compiled once for all sizes) before timing
+    t = time.process_time()
+    run, step = _lms_generated.lms_kernels(0, n, n, m, r, specialize=spec)
+    if spec:
+        from equivsys.identify import LMS
+        f = LMS(n, m, r)
+        f._use_kernels("specialized")
+        f.run(np.zeros((3, r)), np.zeros((3, m)))
+else:
+    from equivsys.identify import RLS
+    t = time.process_time()
+    f = RLS(n, m, r)
+    f._use_kernels("specialized" if spec else "generic")
+    f.run(np.zeros((3, r)), np.zeros((3, m)))
+print(time.process_time() - t)
+"""
+
+
+def compile_s(kind: str, spec: bool, n: int, m: int, r: int) -> float:
+    """CPU seconds to compile (run and step) in a fresh process with empty caches: for
+    ``kind="lms"`` the size-specialized kernel of LMS(n, m, r) (``spec``) or nothing new (the
+    generic kernel is compiled once for all sizes); for ``"rls"`` the straight-line (``spec``)
+    or the loop form of RLS(n, m, r)."""
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, EQUIVSYS_KERNEL_DIR=os.path.join(d, "k"),
+                   NUMBA_CACHE_DIR=os.path.join(d, "nc"))
+        out = subprocess.run([sys.executable, "-c", _COMPILE, kind, str(int(spec)), str(n),
+                              str(m), str(r)], env=env, capture_output=True, text=True,
+                             check=True)
+    return float(out.stdout.split()[-1])
+
+
+_CALLS = 20_000  # update() calls per timing
+
+
+def _forced(make, kind):
+    f = make()
+    f._use_kernels(kind)
+    return f
+
+
+def saved_ns(kind: str, n: int, m: int, r: int, N: int = 100_000) -> dict:
+    """ns per sample of ``run()`` (history "none" for LMS) and of ``update()`` with the
+    specialized and the generic form forced, on a record of N samples."""
+    from equivsys.identify import LMS, RLS
+
+    rng = np.random.default_rng(1)
+    Y, U = 0.1 * rng.standard_normal((N, r)), rng.standard_normal((N, m))
+    make = (lambda: LMS(n, m, r, mu=1e-4)) if kind == "lms" else (lambda: RLS(n, m, r))
+    kw = {"history": "none"} if kind == "lms" else {}
+    out = {}
+    for form in ("specialized", "generic"):
+        _forced(make, form).run(Y[:10], U[:10], **kw)  # compiled before timing
+        fs = [_forced(make, form) for _ in range(5)]
+        out[f"run_{form}_ns"] = _best(lambda fs=fs: fs.pop().run(Y, U, **kw), 5) / N * 1e9
+        f = _forced(make, form)
+        up, y, u = f.update, Y[0], U[0]
+
+        def go(up=up, y=y, u=u):
+            for _ in range(_CALLS):
+                up(y, u)
+
+        out[f"update_{form}_ns"] = _best(go, 5) / _CALLS * 1e9
+    return out
+
+
+def specialization_rule(sizes=(("lms", 4, 2, 2), ("rls", 2, 2, 2))) -> dict:
+    """The measurement behind the thresholds of :mod:`equivsys.identify._kernel_choice`: the
+    compile CPU seconds of the specialized form (beyond the generic one), the ns it saves per
+    sample, and their ratio, the record length from which compiling pays."""
+    res = {}
+    for kind, n, m, r in sizes:
+        extra = compile_s(kind, True, n, m, r) - compile_s(kind, False, n, m, r)
+        t = saved_ns(kind, n, m, r)
+        run_saved = t["run_generic_ns"] - t["run_specialized_ns"]
+        step_saved = t["update_generic_ns"] - t["update_specialized_ns"]
+        res[f"{kind} {(n, m, r)}"] = dict(
+            compile_extra_s=extra, **t, run_saved_ns=run_saved, update_saved_ns=step_saved,
+            run_break_even=extra / (run_saved * 1e-9) if run_saved > 0 else float("inf"),
+            update_break_even=extra / (step_saved * 1e-9) if step_saved > 0 else float("inf"))
+    return res
+
+
 def _write_json(data: dict) -> None:
     """Write ``data`` into results.json, keeping sections other benchmarks put there."""
     path = HERE / "results.json"
@@ -338,6 +432,17 @@ def run() -> str:
     lines.append("redesign (realize + K + C + F) ms: p50 / p99 / max")
     for n, v in rd.items():
         lines.append(f"  n={n:>2}: {v['p50']:.3f} / {v['p99']:.3f} / {v['max']:.3f}")
+    rule = specialization_rule()
+    data["specialization_rule"] = rule
+    lines.append("specialized kernel or generic (equivsys.identify._kernel_choice): compile CPU s "
+                 "beyond the generic form, ns/sample of run() and update() specialized / "
+                 "generic, and the break-even (compile s / s saved per sample)")
+    for key, v in rule.items():
+        lines.append(f"  {key}: compile +{v['compile_extra_s']:.2f} s; run "
+                     f"{v['run_specialized_ns']:.0f} / {v['run_generic_ns']:.0f} ns -> pays after "
+                     f"{v['run_break_even']:.2g} samples; update {v['update_specialized_ns']:.0f} "
+                     f"/ {v['update_generic_ns']:.0f} ns -> pays after "
+                     f"{v['update_break_even']:.2g} calls")
     j = jit_first_call()
     data["jit"] = j
     lines.append(f"JIT first call LMS(6,2,2) run+update in a fresh process: cold {j['cold_s']:.2f}"

@@ -1235,6 +1235,43 @@ _LOCK = threading.Lock()
 _MODULES: dict[str, types.ModuleType] = {}
 
 
+def module_name(stem: str, src: str) -> str:
+    """The name :func:`load_module` gives the module of ``src`` (its file is that name plus
+    ``.py`` in :func:`kernel_dir`).
+
+    Parameters
+    ----------
+    stem : str
+        Short name.
+    src : str
+        Python source.
+
+    Returns
+    -------
+    str
+        ``_equivsys_gen_<stem>_<digest of src>``.
+    """
+    return f"_equivsys_gen_{stem}_{hashlib.sha256(src.encode()).hexdigest()[:16]}"
+
+
+def loaded_module(stem: str, src: str) -> types.ModuleType | None:
+    """The module of ``src`` if :func:`load_module` has imported it in this process, else None.
+
+    Parameters
+    ----------
+    stem : str
+        Short name.
+    src : str
+        Python source.
+
+    Returns
+    -------
+    module or None
+        The module, without importing (nor compiling) anything.
+    """
+    return _MODULES.get(module_name(stem, src))
+
+
 def load_module(stem: str, src: str) -> types.ModuleType:
     """Import generated ``src`` as a module (see the module docstring for the safety rules).
 
@@ -1250,8 +1287,7 @@ def load_module(stem: str, src: str) -> types.ModuleType:
     module
         The imported module (cached per process).
     """
-    digest = hashlib.sha256(src.encode()).hexdigest()[:16]
-    name = f"_equivsys_gen_{stem}_{digest}"
+    name = module_name(stem, src)
     with _LOCK:
         mod = _MODULES.get(name)
         if mod is not None:
