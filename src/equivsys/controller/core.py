@@ -101,7 +101,11 @@ class AdaptiveController:
     identifier : LMS or IMLMS
         The recursive identifier (run every sample).
     supervisor : SupervisorConfig
-        Decision logic and thresholds.
+        Decision logic and thresholds, kept as given in :attr:`cfg`. Its ``u_limit``,
+        ``y_limit`` and ``loss_limit`` may be None, which means "derived": the controller
+        computes them once, here, from ``y_amp`` and the initial compensator
+        (:mod:`equivsys.controller.limits`). ``cfg`` keeps the None; the limits that apply
+        are :attr:`limits`.
     design : dict
         Design weights: ``rho_filter``, ``rho_regulator`` and optionally ``Q``, ``Qu``.
     dt : float
@@ -130,6 +134,14 @@ class AdaptiveController:
     >>> ctl = build_controller(load_scenario("helicopter-failure-batch-ls"))
     >>> u = ctl.step([0.0], [0.25]); u.shape
     (1,)
+
+    A limit left unset in the configuration is derived; :attr:`limits` holds the one in force
+    (here the protective rules are off: ``loss_limit`` is derived from ``y_amp``, ``y_limit``
+    is infinite):
+
+    >>> import math
+    >>> ctl.cfg.loss_limit is None, math.isfinite(ctl.limits.loss_limit), ctl.limits.y_limit
+    (True, True, inf)
     """
 
     def __init__(self, model: ModalModel, compensator: Compensator, identifier: LMS | IMLMS,
@@ -346,8 +358,9 @@ class AdaptiveController:
         return int(kern.entry(kern.make_holder(state), y, y_com, u, False))
     @property
     def limits(self) -> Limits:
-        """``u_limit``, ``y_limit`` and ``loss_limit`` in force (given or derived:
-        :mod:`equivsys.controller.limits`)."""
+        """``u_limit``, ``y_limit`` and ``loss_limit`` in force: those given in the
+        :class:`~equivsys.supervise.config.SupervisorConfig`, or derived where it has None
+        (:mod:`equivsys.controller.limits`); ``cfg`` keeps the None."""
         cf = self._cf
         return Limits(float(cf[_CF["u_limit"]]), float(cf[_CF["y_limit"]]),
                       float(cf[_CF["loss_limit"]]))
