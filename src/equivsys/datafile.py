@@ -7,7 +7,10 @@ A record is a text file with one header row of column names and one row per samp
     0.00,1.0,0.000
     0.05,1.0,0.019
 
-The separator is a comma, a semicolon, a tab or white space (taken from the header row).
+The separator is a comma, a semicolon, a tab or white space (taken from the header row). A
+column whose name carries a unit in brackets (``u_1 [V]``, as in the ``timeseries.csv`` that
+``equivsys run`` writes) may be asked for by its name without the unit (``u_1``) when that is
+unambiguous.
 Every failure is a :class:`DataFileError` with a one-line message naming the file and the
 line or column (``data.csv: line 12, column 'y': 'abc' is not a number``).
 """
@@ -25,7 +28,7 @@ from numpy.typing import ArrayLike
 
 from equivsys.io import atomic_write_text
 
-__all__ = ["DataFileError", "DataTable", "read_csv", "write_csv"]
+__all__ = ["DataFileError", "DataTable", "read_csv", "write_csv", "resolve_column"]
 
 #: Refuse files larger than this (a record for identification is small).
 MAX_BYTES = 512 * 1024 ** 2
@@ -33,6 +36,50 @@ MAX_BYTES = 512 * 1024 ** 2
 
 class DataFileError(ValueError):
     """A data file is missing, unreadable or malformed (one-line message)."""
+
+
+def _base(name: str) -> str:
+    head, sep, _ = name.partition(" [")
+    return head.strip() if sep and name.endswith("]") else name
+
+
+def resolve_column(path: str, name: str, names: Sequence[str]) -> str:
+    """The header name a requested column means: itself, or the one name ``NAME [unit]``.
+
+    Parameters
+    ----------
+    path : str
+        The file (for the message).
+    name : str
+        The column asked for.
+    names : sequence of str
+        The header's names.
+
+    Returns
+    -------
+    str
+        The header name.
+
+    Raises
+    ------
+    DataFileError
+        No such column (the message lists the available names), or more than one column with
+        that name and different units.
+
+    Examples
+    --------
+    >>> resolve_column("r.csv", "u_1", ["t [s]", "u_1 [V]", "y_1 [m]"])
+    'u_1 [V]'
+    """
+    if name in names:
+        return name
+    hits = [n for n in names if _base(n) == name]
+    if len(hits) == 1:
+        return hits[0]
+    if hits:
+        raise DataFileError(f"{path}: column {name!r} is ambiguous: "
+                            f"{', '.join(repr(h) for h in hits)}; give the full name")
+    raise DataFileError(f"{path}: no column {name!r} (columns: {', '.join(names)})")
 
 
 @dataclass(frozen=True)
@@ -75,11 +122,8 @@ class DataTable:
         >>> t.columns(["y", "u"]).tolist()
         [[0.0, 1.0], [0.0, 1.0]]
         """
-        for name in names:
-            if name not in self.data:
-                raise DataFileError(f"{self.path}: no column {name!r} (columns: "
-                                    f"{', '.join(self.names)})")
-        return np.column_stack([self.data[n] for n in names]) if names else \
+        keys = [resolve_column(self.path, n, tuple(self.data)) for n in names]
+        return np.column_stack([self.data[k] for k in keys]) if names else \
             np.zeros((len(self), 0))
 
 
@@ -95,8 +139,8 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     path : path-like
         The file.
     columns : sequence of str, optional
-        Columns to parse as numbers (default all); they must exist. Other columns may hold
-        anything.
+        Columns to parse as numbers (default all); they must exist, named in full or without
+        a bracketed unit (:func:`resolve_column`). Other columns may hold anything.
 
     Returns
     -------
@@ -116,6 +160,9 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     >>> _ = p.write_text("# a record\\nu,y\\n1,0.5\\n0,0.25\\n")
     >>> read_csv(p).columns(["u", "y"]).tolist()
     [[1.0, 0.5], [0.0, 0.25]]
+    >>> _ = p.write_text("t [s],u [V]\\n0,1\\n0.1,2\\n")
+    >>> t = read_csv(p, columns=["u"]); t.names, t.columns(["u"]).ravel().tolist()
+    (('t [s]', 'u [V]'), [1.0, 2.0])
     """
     p = Path(path)
     try:
@@ -149,10 +196,8 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     if all(_is_number(n) for n in names):
         raise DataFileError(f"{p}: line {hline}: expected a header row of column names, got "
                             "numbers")
-    wanted = list(names) if columns is None else list(columns)
-    for name in wanted:
-        if name not in names:
-            raise DataFileError(f"{p}: no column {name!r} (columns: {', '.join(names)})")
+    wanted = list(names) if columns is None else list(
+        dict.fromkeys(resolve_column(str(p), c, names) for c in columns))
     idx = {name: names.index(name) for name in wanted}
     values: dict[str, list[float]] = {name: [] for name in wanted}
     for i, ln in lines[1:]:
