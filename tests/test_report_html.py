@@ -85,3 +85,23 @@ def test_every_image_loads_and_every_row_is_there_in_a_browser(report):
         assert errata and all("Erratum:" in e.text for e in errata)
     finally:
         driver.quit()
+
+
+def test_verdict_chart_is_readable():
+    """Trial finding 10: the verdict chart has integer ticks (rows are counted), a legend of
+    the verdicts that occur outside the plot, and one bar per table that does not fill it."""
+    from equivsys.report.html import verdict_chart
+
+    counts = {"table-3.2": {"reproduced": 3}, "table-4.1": {"reproduced": 5, "open": 2}}
+    fig = verdict_chart(counts)
+    ax = fig.axes[0]
+    fig.draw_without_rendering()  # runs the constrained layout
+    ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+    assert ticks and all(float(t).is_integer() for t in ticks)
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["reproduced", "open"]
+    legend = fig.legends[0].get_window_extent()
+    axes = ax.get_window_extent()
+    assert legend.y1 <= axes.y0 or legend.x0 >= axes.x1  # outside the axes
+    assert [t.get_text() for t in ax.get_yticklabels()] == list(counts)
+    bar = ax.patches[0].get_window_extent()
+    assert bar.height < 0.4 * axes.height

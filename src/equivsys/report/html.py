@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from equivsys.io import atomic_write_text
 
-__all__ = ["COLOURS", "render_report", "verdict_figure"]
+__all__ = ["COLOURS", "render_report", "verdict_chart", "verdict_figure"]
 
 #: Row background per verdict.
 COLOURS = {"reproduced": "#d4f4d4", "explained": "#fff1c2", "open": "#f9d0d0",
@@ -29,8 +29,57 @@ def _png_uri(data: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 
+def verdict_chart(counts: Mapping[str, Mapping[str, int]]) -> Figure:
+    """The verdict counts per target: one horizontal bar per table, stacked by verdict.
+
+    Each segment is labelled with its count; the rows axis has integer ticks; the legend,
+    of the verdicts that occur only, is outside the plot, below it.
+
+    Parameters
+    ----------
+    counts : mapping of str to mapping of str to int
+        ``counts[target][verdict]``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The chart.
+
+    Examples
+    --------
+    >>> fig = verdict_chart({"table-3.2": {"reproduced": 3}})
+    >>> [t.get_text() for t in fig.legends[0].get_texts()]
+    ['reproduced']
+    """
+    from matplotlib.ticker import MaxNLocator
+
+    targets = list(counts)
+    fig = Figure(figsize=(6.5, 1.2 + 0.4 * len(targets)), layout="constrained")
+    ax = fig.subplots()
+    left = [0] * len(targets)
+    handles = []
+    for v, colour in COLOURS.items():
+        widths = [int(counts[t].get(v, 0)) for t in targets]
+        if not any(widths):
+            continue
+        bars = ax.barh(targets, widths, left=left, height=0.55, color=colour, edgecolor="grey",
+                       label=v)
+        ax.bar_label(bars, labels=[str(w) if w else "" for w in widths], label_type="center",
+                     fontsize=8)
+        handles.append(bars)
+        left = [a + b for a, b in zip(left, widths, strict=True)]
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlim(0, max([*left, 1]))
+    ax.margins(y=0.3)
+    ax.set_xlabel("rows of the table, by verdict")
+    ax.invert_yaxis()
+    fig.legend(handles=handles, loc="outside lower center", ncols=max(1, len(handles)),
+               fontsize=8, frameon=False)
+    return fig
+
+
 def verdict_figure(counts: Mapping[str, Mapping[str, int]]) -> bytes:
-    """A bar chart of the verdict counts per target, as PNG bytes.
+    """:func:`verdict_chart` as PNG bytes.
 
     Parameters
     ----------
@@ -47,19 +96,8 @@ def verdict_figure(counts: Mapping[str, Mapping[str, int]]) -> bytes:
     >>> verdict_figure({"table-3.2": {"reproduced": 3}})[:4]
     b'\\x89PNG'
     """
-    fig = Figure(figsize=(6, 2.6), layout="constrained")
-    ax = fig.subplots()
-    targets = list(counts)
-    left = [0] * len(targets)
-    for v, colour in COLOURS.items():
-        widths = [counts[t].get(v, 0) for t in targets]
-        ax.barh(targets, widths, left=left, color=colour, edgecolor="grey", label=v)
-        left = [a + b for a, b in zip(left, widths, strict=True)]
-    ax.set_xlabel("table rows")
-    ax.invert_yaxis()
-    ax.legend(ncols=4, fontsize=8, loc="lower right")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    verdict_chart(counts).savefig(buf, format="png", dpi=100)
     return buf.getvalue()
 
 
