@@ -127,7 +127,7 @@ def test_nlms_from_the_command_is_the_normalized_lms(tmp_path, capsys):
 
 def test_a_diverging_lms_is_reported_in_one_line(tmp_path):
     """A step size far too large: the divergence check flags it, and the command says so."""
-    with pytest.raises(FitError, match="mu: the lms filter diverged at sample"):
+    with pytest.raises(FitError, match="mu: lms diverged at sample"):
         identify_file(TUTORIAL, ["u"], ["y"], 0.2, 4, "lms", out=tmp_path / "d", mu=50.0)
     assert not (tmp_path / "d").exists()
 

@@ -60,6 +60,11 @@ class _Console:
         if self.verbosity >= 2:
             print(text, file=self.out)
 
+    def warn(self, text: str) -> None:
+        """One line on stderr, ``equivsys: warning: ...`` (not with ``--quiet``)."""
+        if self.verbosity >= 1:
+            print(f"equivsys: warning: {' '.join(text.split())}", file=self.err)
+
     def progress(self, unit: str) -> Progress | None:
         return Progress(unit, stream=self.err) if self.verbosity >= 1 else None
 
@@ -284,7 +289,12 @@ def _load_scenario_arg(name: str) -> Any:
     return load_scenario(name)
 
 
-def _run_summary(res: Any, out: Path, elapsed: float, console: _Console) -> None:
+#: Width of the name column of the run summary: the longest name it prints.
+_NAME_WIDTH = max(len(short) for short, _ in [*_EXPLAINED.values(), ("events", "")])
+
+
+def _run_summary(res: Any, out: Path, elapsed: float, console: _Console,
+                 write_s: float = 0.0) -> None:
     from equivsys.report.units import time_unit
 
     sc = res.scenario
@@ -296,7 +306,8 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console) -> None
     per = "Hz" if tu == "s" else f"samples per {tu[:-1]}"
     console.info(f"{sc.name}: {sc.data['kind']} run, {n} samples ({span} at {rate:g} {per}), "
                  f"seed {res.seed}")
-    console.detail(f"  ran in {elapsed:.1f} s")
+    console.detail(f"  timings: ran in {elapsed:.1f} s, wrote the folder in {write_s:.1f} s")
+    w = _NAME_WIDTH
     for key, (short, what) in _EXPLAINED.items():
         if key not in m or m[key] is None:
             continue
@@ -309,11 +320,11 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console) -> None
             what = what.format(**{**m, "sigma_c_normalization": norm})
         except (KeyError, TypeError, ValueError):  # a metric the text needs is missing
             what = what.split(" (largest")[0]
-        console.info(f"  {short:14s} {text:>9s}   {what}")
+        console.info(f"  {short:{w}s} {text:>9s}   {what}")
     eps = {k: v for k, v in m.items() if k.startswith("ep_") and v is not None}
     if "ep" not in m and eps:
         worst = max(eps, key=lambda k: eps[k])
-        console.info(f"  {'e_p [%]':14s} {eps[worst]:>9.4g}   largest parameter error against "
+        console.info(f"  {'e_p [%]':{w}s} {eps[worst]:>9.4g}   largest parameter error against "
                      f"the exact ZOH model (eq 3.7), {worst}")
     if m.get("diverged_at_s") is not None:
         console.info(f"  diverged at {m['diverged_at_s']:g} {tu}: the estimates stopped being "
@@ -321,7 +332,7 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console) -> None
     if res.events:
         kinds = ", ".join(f"{e.get('kind', 'event')} at {e['t']:.4g}" for e in res.events[:6])
         more = f" and {len(res.events) - 6} more" if len(res.events) > 6 else ""
-        console.info(f"  {'events':14s} {len(res.events):>9d}   {kinds}{more} ({tu})")
+        console.info(f"  {'events':{w}s} {len(res.events):>9d}   {kinds}{more} ({tu})")
     if console.verbosity >= 2:
         console.detail("  every metric:")
         for k, v in m.items():
@@ -365,7 +376,7 @@ def _cmd_run(args: argparse.Namespace, console: _Console) -> int:
     elapsed = time.monotonic() - t0
     write_run(res, out)
     (out / "checkpoint.state").unlink(missing_ok=True)  # the run is complete
-    _run_summary(res, out, elapsed, console)
+    _run_summary(res, out, elapsed, console, time.monotonic() - t0 - elapsed)
     return 0
 
 
@@ -394,6 +405,7 @@ def _cmd_reproduce(args: argparse.Namespace, console: _Console) -> int:
         targets = [args.target]
     out = _writable_folder("--out", Path(args.out))
     before = set(out.rglob("*.png"))
+    stamps = _stamps(out)
     pages = {}
     for target in targets:
         mod, fn = REPRODUCTIONS[target]
@@ -416,8 +428,21 @@ def _cmd_reproduce(args: argparse.Namespace, console: _Console) -> int:
 
         console.info(f"wrote {write_page(out, pages)} (chapter III rows: the studies' "
                      "--quick grids)")
-    console.info(f"wrote {out}")
+    console.info(_wrote(out, stamps))
     return 0
+
+
+def _stamps(folder: Path) -> dict[Path, int]:
+    """Modification time (ns) of every file under ``folder``."""
+    return {p: p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file()}
+
+
+def _wrote(folder: Path, before: dict[Path, int]) -> str:
+    """``wrote DIR: a, b, sub/c``: the files under ``folder`` new or changed since ``before``."""
+    now = _stamps(folder)
+    names = sorted(str(p.relative_to(folder)) for p, t in now.items()
+                   if before.get(p) != t and not p.name.startswith("."))
+    return f"wrote {folder}: {', '.join(names) if names else 'no new files'}"
 
 
 # --------------------------------------------------------------------------- study
@@ -474,8 +499,12 @@ def _add_identify(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--known-model", metavar="FILE",
                    help="imlms: a model.json whose modes are held fixed")
     p.add_argument("--mu", type=float,
-                   help="lms/imlms step size (default 0.005); nlms: the fraction of the "
-                        "normalized step, 0 < mu <= 1 (default 0.1)")
+                   help="lms/imlms step size (default 0.005), on the record scaled to unit "
+                        "RMS (each column divided by its RMS over the estimation part, so mu "
+                        "does not depend on the units): stable only well below about "
+                        "1/(n r (1 + m)) for order n, r outputs, m inputs; nlms: the fraction "
+                        "of the normalized step, 0 < mu <= 1 (default 0.1), stable at any "
+                        "scale")
     p.add_argument("--max-order", type=_int_at_least(1), default=10, metavar="N",
                    help="largest order tried by --order auto (default 10)")
     p.add_argument("--criterion", default="validation",
@@ -487,8 +516,27 @@ def _add_identify(sub: Any, common: argparse.ArgumentParser) -> None:
     p.set_defaults(func=_cmd_identify)
 
 
+#: Python argument of :func:`equivsys.fit_file.identify_file` -> the option of ``identify``.
+_IDENTIFY_OPTIONS = {"inputs": "--input", "outputs": "--output", "dt": "--dt",
+                     "order": "--order", "method": "--method", "split": "--split",
+                     "known_model": "--known-model", "mu": "--mu", "mu_alpha": "--mu",
+                     "mu_beta": "--mu", "max_order": "--max-order", "orders": "--max-order",
+                     "criterion": "--criterion", "direct": "--direct", "delay": "--delay"}
+
+
+def _as_option(message: str, options: dict[str, str]) -> str:
+    """``"split: ..."`` -> ``"--split: ..."``: a library message's leading argument names
+    (``"a, b: ..."``) as the command's options."""
+    head, sep, rest = message.partition(": ")
+    names = [n.strip() for n in head.split(",")]
+    if not sep or not all(n in options for n in names):
+        return message
+    return f"{', '.join(dict.fromkeys(options[n] for n in names))}: {rest}"
+
+
 def _cmd_identify(args: argparse.Namespace, console: _Console) -> int:
-    from equivsys.fit_file import identify_file
+    from equivsys.fit_file import DivergedError, identify_file
+    from equivsys.report.identify_summary import metric_lines, summary_lines
 
     def columns(text: str) -> list[str]:
         return [c.strip() for c in text.split(",") if c.strip()]
@@ -500,21 +548,40 @@ def _cmd_identify(args: argparse.Namespace, console: _Console) -> int:
         except ValueError:
             raise UsageError(f"--order {order}: expected a positive integer or 'auto'") \
                 from None
-    res = identify_file(args.data, columns(args.input), columns(args.output), args.dt, order,
-                        args.method, out=args.out, split=args.split,
-                        known_model=args.known_model, mu=args.mu, max_order=args.max_order,
-                        criterion=args.criterion, direct=args.direct, delay=args.delay)
+    try:
+        res = identify_file(args.data, columns(args.input), columns(args.output), args.dt,
+                            order, args.method, out=args.out, split=args.split,
+                            known_model=args.known_model, mu=args.mu,
+                            max_order=args.max_order, criterion=args.criterion,
+                            direct=args.direct, delay=args.delay)
+    except DivergedError as exc:
+        raise UsageError(f"{exc.detail}: reduce --mu (or use --method nlms)") from None
+    except ValueError as exc:
+        raise UsageError(_as_option(str(exc), _IDENTIFY_OPTIONS)) from None
+    for note in res.notes:
+        console.warn(_as_option(note, _IDENTIFY_OPTIONS))
+    sel = res.summary["order_selection"]
+    if sel is not None and sel["at_upper_bound"]:
+        console.warn(f"--order auto: the {sel['criterion']} criterion chose {res.order}, the "
+                     f"upper bound of the orders tried; raise --max-order (now "
+                     f"{args.max_order}) to look further")
     console.info(f"{args.method} model of order {res.order} from {args.data}")
-    for name in res.one_step:
-        console.info(f"  {name}: held-out fit {res.one_step[name]:.2f} % one-step, "
-                     f"{res.free_run[name]:.2f} % free run")
-    console.info(f"wrote {args.out}")
+    for line in summary_lines(res.summary):
+        console.info(line)
+    if console.verbosity >= 2:
+        for line in metric_lines(res.summary, res.timings):
+            console.detail(line)
+    else:
+        console.info("  (every metric is in fit.json; --verbose prints them)")
+    console.info(f"wrote {args.out}: {', '.join(sorted(p.name for p in res.files))}")
     return 0
 
 
 # --------------------------------------------------------------------------- parser, main
 
 _COMMANDS = (_add_list, _add_run, _add_reproduce, _add_study, _add_identify)
+#: The sub-commands, as typed.
+COMMAND_NAMES = ("list", "run", "reproduce", "study", "identify")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -571,6 +638,13 @@ def main(argv: list[str] | None = None) -> int:
     from equivsys.state import StateFileError
 
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    word = next((a for a in argv if not a.startswith("-")), None)
+    commands = list(COMMAND_NAMES)
+    if word is not None and word not in commands:  # the options before a command take no value
+        print(f"equivsys: error: unknown command {word!r}{_suggest(word, commands)} "
+              f"(commands: {', '.join(commands)}; see 'equivsys --help')", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", False)
     console = _Console(0 if quiet else 2 if verbose else 1)

@@ -20,6 +20,8 @@ import io
 import json
 import math
 import os
+import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,24 +29,24 @@ from typing import Any
 
 import numpy as np
 
-from equivsys.datafile import read_csv
-from equivsys.identify import IMLMS, LMS, RLS, fit_arx
+from equivsys.datafile import DataFileError, read_csv, resolve_column
+from equivsys.fit_methods import (
+    METHODS,
+    NLMS_MU,
+    DivergedError,
+    FitError,
+    divergence_bound,
+    fit_model,
+)
 from equivsys.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from equivsys.models import ArmaModel
 from equivsys.report import validation as figures
 from equivsys.validate import compare, modes, residual_test, select_order
 
-__all__ = ["METHODS", "FitError", "FitResult", "identify_file", "fit_model"]
+__all__ = ["METHODS", "NLMS_MU", "FitError", "DivergedError", "FitResult", "identify_file",
+           "fit_model", "divergence_bound"]
 
-METHODS = ("arx", "rls", "lms", "nlms", "imlms")
 FILES = ("model.json", "fit.json", "modes.md", "compare.png", "residuals.png", "poles.png")
-#: Default step size of the normalized LMS (``--method nlms``): the step is divided by
-#: ``eps + |phi|^2``, so mu is a fraction of the a-posteriori correction (0 < mu <= 1).
-NLMS_MU = 0.1
-
-
-class FitError(ValueError):
-    """Settings that cannot be used with this record (one-line message)."""
 
 
 @dataclass
@@ -65,6 +67,12 @@ class FitResult:
         The content of ``fit.json``.
     files : list of Path
         Files written.
+    timings : dict
+        Wall-clock seconds of each stage (``"read"``, ``"fit"``, ``"validate"``, ``"write"``);
+        not written to ``fit.json``, which depends on the record and the settings only.
+    notes : list of str
+        Warnings about the settings that did not stop the fit (one line each, starting with
+        the argument: ``"dt: ..."``).
     """
 
     model: ArmaModel
@@ -73,6 +81,8 @@ class FitResult:
     free_run: dict[str, float]
     summary: dict[str, Any]
     files: list[Path]
+    timings: dict[str, float]
+    notes: list[str]
 
 
 def _finite(x: Any) -> Any:
@@ -88,107 +98,6 @@ def _finite(x: Any) -> Any:
     if isinstance(x, float | np.floating):
         return float(x) if math.isfinite(x) else None
     return x
-
-
-def _scale(a: np.ndarray) -> np.ndarray:
-    s = np.sqrt(np.mean(a ** 2, axis=0))
-    return np.where(s > 0, s, 1.0)
-
-
-def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
-              dt: float | None = None,
-              mu: float | None = None, known_model: ArmaModel | None = None,
-              direct: bool = False, delay: int = 1) -> ArmaModel:
-    """Fit one model with the named identifier on an estimation record.
-
-    Parameters
-    ----------
-    method : {"arx", "rls", "lms", "nlms", "imlms"}
-        :func:`~equivsys.identify.fit_arx` (batch least squares); :class:`~equivsys.identify.RLS`
-        (exact warm start); :class:`~equivsys.identify.LMS` (eqs 2.38/2.40, on outputs and
-        inputs scaled to unit RMS, the YNORM/UNORM of Appendix II, with a warm start); its
-        normalized variant ``LMS(normalized=True)``; or :class:`~equivsys.identify.IMLMS`
-        (eqs 2.69/2.73, warm start) around the modes of ``known_model``. A recursive filter
-        that diverges (its divergence check) is a :class:`FitError` naming ``mu``.
-    Y : ndarray, shape (N, r)
-        Outputs.
-    U : ndarray, shape (N, m)
-        Inputs.
-    order : int
-        Denominator order n (for imlms: the total, known plus incremental).
-    dt : float, optional
-        Sample period, s.
-    mu : float, optional
-        LMS/IMLMS step size (default .005, the chapter III value); nlms: the fraction of the
-        normalized step, 0 < mu <= 1 (default :data:`NLMS_MU` = .1).
-    known_model : ArmaModel, optional
-        imlms: the model whose denominator is held fixed.
-    direct : bool
-        arx only: fit a direct term.
-    delay : int
-        arx only: input delay, samples.
-
-    Returns
-    -------
-    ArmaModel
-        The model at the end of the record.
-
-    Raises
-    ------
-    FitError
-        An option the method cannot use, or one missing.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> rng = np.random.default_rng(0)
-    >>> U = rng.standard_normal((300, 1)); Y = np.zeros((300, 1))
-    >>> for k in range(1, 300): Y[k] = 0.9 * Y[k - 1] + 0.4 * U[k - 1]
-    >>> round(float(fit_model("rls", Y, U, 1).alpha[0]), 9)
-    0.9
-    """
-    if method not in METHODS:
-        raise FitError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
-    if (direct or delay != 1) and method != "arx":
-        raise FitError(f"direct, delay: only the arx method fits a direct term or a delay, "
-                       f"not {method}")
-    if known_model is not None and method != "imlms":
-        raise FitError(f"known_model: only used by the imlms method, not {method}")
-    r, m = Y.shape[1], U.shape[1]
-    if method == "arx":
-        return fit_arx(Y, U, order, direct=direct, delay=delay, dt=dt)
-    if method == "rls":
-        f = RLS(order, m, r, dt=dt)
-        f.run(Y, U)
-        return f.model
-    step = (NLMS_MU if method == "nlms" else 0.005) if mu is None else mu
-    scales: dict[str, Any] = dict(y_scale=_scale(Y), u_scale=_scale(U), dt=dt)
-    if method in ("lms", "nlms"):
-        lms = LMS(order, m, r, mu=step, warm_start=True, normalized=method == "nlms",
-                  **scales)
-        lms.run(Y, U, history="none")
-        _check_diverged(lms, method)
-        return lms.model
-    if known_model is None:
-        raise FitError("known_model: the imlms method needs the model whose modes it holds "
-                       "(--known-model FILE)")
-    p = order - known_model.n
-    if p < 1:
-        raise FitError(f"order: {order} must exceed the known model's order {known_model.n} "
-                       "for imlms (the incremental order is the difference)")
-    if known_model.dt is not None and dt is not None and not math.isclose(known_model.dt, dt):
-        raise FitError(f"known_model: sampled at dt = {known_model.dt} s, the record at {dt} s")
-    im = IMLMS(known_model.alpha, p, m, r, step, step, warm_start=True, **scales)
-    im.run(Y, U, history="none")
-    _check_diverged(im, method)
-    return im.model
-
-
-def _check_diverged(f: LMS | IMLMS, method: str) -> None:
-    if f.diverged_at is not None:
-        raise FitError(f"mu: the {method} filter diverged at sample {f.diverged_at} of the "
-                       f"estimation record (step size {f.mu_beta.max():g} too large); give a "
-                       "smaller --mu")
 
 
 def _png(fig: Any) -> bytes:
@@ -279,31 +188,48 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
     known = None
     if known_model is not None:
         known = known_model if isinstance(known_model, ArmaModel) else _read_model(known_model)
+    t0 = time.perf_counter()
     table = read_csv(path, columns=inputs + outputs)
     U, Y = table.columns(inputs), table.columns(outputs)
+    notes = _check_time_column(path, table.names, inputs + outputs, float(dt))
     N = len(table)
     ne = int(round(split * N))
     if ne < 10 or N - ne < 10:
         raise FitError(f"split: {split} of {N} samples leaves {ne} for estimation and "
                        f"{N - ne} held out; at least 10 each are needed")
-    selection = None
-    try:
-        if order == "auto":
-            selection = select_order(Y, U, range(1, int(max_order) + 1), criterion,
-                                     split=split, direct=direct, delay=delay, dt=float(dt))
-            order = selection.order
-        model = fit_model(method, Y[:ne], U[:ne], int(order), dt=float(dt), mu=mu,
-                          known_model=known, direct=direct, delay=delay)
-    except FitError:
-        raise
-    except (ValueError, TypeError) as exc:
-        raise FitError(str(exc).splitlines()[0]) from None
-    comp = compare({method: model}, Y, U, start=ne, dt=float(dt), output_names=outputs)
-    one = dict(zip(outputs, comp.one_step[0].tolist(), strict=True))
-    free = dict(zip(outputs, comp.free_run[0].tolist(), strict=True))
-    max_lag = max(1, min(25, (N - ne) // 4))
-    res = residual_test(model, Y, U, max_lag=max_lag, start=max(ne, model.lags))
-    mds = modes(model)
+    timings = {"read": time.perf_counter() - t0}
+    # a poor model (an unstable one, a recursive filter stopped near its bound) overflows in
+    # its free run and its modes: those numbers are reported as such (-inf fit, None in
+    # fit.json), so numpy's RuntimeWarnings about them are not passed on
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        t0 = time.perf_counter()
+        selection = None
+        try:
+            if order == "auto":
+                selection = select_order(Y, U, range(1, int(max_order) + 1), criterion,
+                                         split=split, direct=direct, delay=delay, dt=float(dt))
+                order = selection.order
+            model = fit_model(method, Y[:ne], U[:ne], int(order), dt=float(dt), mu=mu,
+                              known_model=known, direct=direct, delay=delay)
+        except FitError:
+            raise
+        except (ValueError, TypeError) as exc:
+            raise FitError(str(exc).splitlines()[0]) from None
+        timings["fit"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        comp = compare({method: model}, Y, U, start=ne, dt=float(dt), output_names=outputs)
+        one = dict(zip(outputs, comp.one_step[0].tolist(), strict=True))
+        free = dict(zip(outputs, comp.free_run[0].tolist(), strict=True))
+        max_lag = max(1, min(25, (N - ne) // 4))
+        res = residual_test(model, Y, U, max_lag=max_lag, start=max(ne, model.lags))
+        mds = modes(model)
+        pngs = {"compare.png": _png(comp.figure),
+                "residuals.png": _png(figures.residual_figure(res, output_names=outputs,
+                                                              input_names=inputs)),
+                "poles.png": _png(figures.pole_map({method: model.poles()}))}
+        largest_pole = float(np.max(np.abs(model.poles()), initial=0.0))
+        timings["validate"] = time.perf_counter() - t0
     summary = {
         "equivsys_identify": 1,
         "data": {"file": str(path), "samples": N, "inputs": inputs, "outputs": outputs,
@@ -316,8 +242,10 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
                      "note": "fit % = 100 (1 - |y - yh| / |y - mean y|) on the held-out "
                              "samples; the free run starts from rest at the start of the "
                              "record"},
+        "stability": {"largest_pole_magnitude": largest_pole, "stable": largest_pole < 1.0},
         "order_selection": None if selection is None else {
             "criterion": selection.criterion, "orders": selection.orders,
+            "at_upper_bound": selection.order == max(selection.orders),
             "aic": selection.aic, "one_step_fit_percent": selection.one_step,
             "free_run_fit_percent": selection.free_run},
         "residuals": {"max_lag": max_lag, "confidence": res.confidence,
@@ -328,17 +256,46 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
         "modes": [md.to_dict() for md in mds],
         "files": list(FILES),
     }
-    pngs = {"compare.png": _png(comp.figure),
-            "residuals.png": _png(figures.residual_figure(res, output_names=outputs,
-                                                          input_names=inputs)),
-            "poles.png": _png(figures.pole_map({method: model.poles()}))}
+    t0 = time.perf_counter()
     out = Path(out)
     written = [atomic_write_json(out / "model.json", model.to_dict()),
                atomic_write_json(out / "fit.json", _finite(summary)),
                atomic_write_text(out / "modes.md", figures.modes_table(
                    mds, input_names=inputs, output_names=outputs) + "\n")]
     written += [atomic_write_bytes(out / name, data) for name, data in pngs.items()]
-    return FitResult(model, int(order), one, free, summary, written)
+    timings["write"] = time.perf_counter() - t0
+    return FitResult(model, int(order), one, free, summary, written, timings, notes)
+
+
+#: Relative difference of ``dt`` from the step of a ``t`` column: below the first silently
+#: accepted, below the second a note (the column's rounding), beyond an error.
+DT_AGREES, DT_ROUNDING = 1e-6, 1e-2
+
+
+def _check_time_column(path: str | os.PathLike, names: Sequence[str], used: list[str],
+                       dt: float) -> list[str]:
+    """Compare ``dt`` with the mean step of a ``t`` (or ``t [s]``) column, if the file has one."""
+    try:
+        tname = resolve_column(str(path), "t", names)
+    except DataFileError:
+        return []
+    if tname not in ("t", "t [s]") or tname in used:
+        return []
+    try:
+        t = read_csv(path, columns=[tname]).columns([tname])[:, 0]
+    except DataFileError:  # not a numeric column: nothing to compare
+        return []
+    if len(t) < 2 or not np.all(np.diff(t) > 0):
+        return []
+    step = float((t[-1] - t[0]) / (len(t) - 1))
+    rel = abs(dt - step) / step
+    if rel <= DT_AGREES:
+        return []
+    text = (f"dt: {dt:g} s given, but the {tname!r} column of {path} steps by {step:.6g} s "
+            f"({100 * rel:.2g} % apart)")
+    if rel > DT_ROUNDING:
+        raise FitError(text)
+    return [f"{text}; within the column's rounding, using {dt:g} s"]
 
 
 def _read_model(path: str | os.PathLike) -> ArmaModel:
