@@ -50,6 +50,7 @@ test: $(DEV)
 # the site: docs/_build/html, every warning an error (the tutorials run on the first build and
 # are reused while neither they nor the package change)
 docs: $(DOCS)
+	@echo "==> building the site with Sphinx (the tutorials run first, then the pages: a few minutes the first time)"
 	$(PY) -m sphinx -b html -W --keep-going -q docs docs/_build/html
 	@echo "==> the site is in docs/_build/html (open docs/_build/html/index.html)"
 

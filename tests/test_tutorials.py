@@ -34,3 +34,50 @@ def test_tutorial_runs_and_writes_its_figures(script, tmp_path):
     for p in written:
         assert p.is_file() and p.stat().st_size > 0, p
         assert out in p.parents, f"{p} is outside EQUIVSYS_TUTORIAL_OUT"
+
+
+def _ext():
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "_ext" / "tutorials.py"
+    spec = importlib.util.spec_from_file_location("docs_tutorials_ext", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("script", TUTORIALS, ids=lambda p: p.stem)
+def test_tutorial_title_has_its_number(script):
+    """Trial finding 9: tutorial NN's title is "Tutorial N: ..." (03's said "Tutorial 2")."""
+    first = script.read_text(encoding="utf-8").split("\n", 1)[0]
+    assert first.startswith(f'"""Tutorial {int(script.name[:2])}: '), first
+
+
+@pytest.mark.parametrize("script", TUTORIALS, ids=lambda p: p.stem)
+def test_tutorial_page_says_how_to_run_it_once(script, tmp_path):
+    """Trial finding 9: the page of a tutorial says "run it with" once (the docstring's
+    paragraph), not again in a paragraph of the docs extension."""
+    cells = [{"source": script.read_text(encoding="utf-8"), "stdout": ""}]
+    page = _ext().render(script, cells, tmp_path, tmp_path)
+    assert page.lower().count("run it with") == 1, page[:1500]
+
+
+def test_readme_lists_every_tutorial():
+    """Trial finding 9: the README's list of tutorials names all of them, in order."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    for script in TUTORIALS:
+        assert f"{int(script.name[:2])}. " in readme.split("[the tutorials]")[1][:600], script
+
+
+def test_docs_build_says_what_it_runs(tmp_path, capsys):
+    """Trial finding 9: ``make docs`` runs Sphinx with -q; the tutorial extension prints a
+    line per tutorial it runs or reuses."""
+    ext = _ext()
+    out = tmp_path / "out"
+    out.mkdir()
+    script = TUTORIALS[0]
+    (out / "result.json").write_text(
+        '{"key": "%s", "cells": []}' % ext._fingerprint(script))
+    assert ext.run(script, out) == []
+    line = capsys.readouterr().out.strip()
+    assert line == f"==> tutorial {script.name}: unchanged, reusing its last run"

@@ -39,6 +39,11 @@ def _fingerprint(script: Path) -> str:
     return h.hexdigest()
 
 
+def _say(text: str) -> None:
+    """One line of progress on stdout (``make docs`` runs Sphinx with ``-q``)."""
+    print(f"==> {text}", flush=True)
+
+
 def run(script: Path, out: Path) -> list[dict]:
     """The cells of ``script`` with their output, from the cache when nothing changed."""
     result = out / "result.json"
@@ -46,7 +51,9 @@ def run(script: Path, out: Path) -> list[dict]:
     if result.is_file():
         cached = json.loads(result.read_text())
         if cached.get("key") == key or os.environ.get("EQUIVSYS_DOCS_REUSE") == "1":
+            _say(f"tutorial {script.name}: unchanged, reusing its last run")
             return cached["cells"]
+    _say(f"tutorial {script.name}: running it")
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
@@ -57,6 +64,7 @@ def run(script: Path, out: Path) -> list[dict]:
     if r.returncode != 0:
         raise RuntimeError(f"tutorial {script.name} failed:\n{r.stderr[-4000:]}")
     cells = json.loads(raw.read_text())
+    _say(f"tutorial {script.name}: {len(cells)} cells run")
     result.write_text(json.dumps({"key": key, "cells": cells}))
     return cells
 
@@ -88,10 +96,8 @@ def render(script: Path, cells: list[dict], out: Path, pages: Path) -> str:
     figdir.mkdir(parents=True, exist_ok=True)
     doc, _ = _docstring(cells[0]["source"]) if cells else ("", "")
     first, _, rest = doc.partition("\n")
-    lines = [f"(tutorial-{name})=", f"# {first.strip()}", "", rest.strip(), "",
-             f"The script is `docs/tutorials/{script.name}`: run it with `python "
-             f"docs/tutorials/{script.name}`; it writes its figures to the folder named by "
-             "`EQUIVSYS_TUTORIAL_OUT`.", ""]
+    # the docstring says how to run the script (its "Run it with" paragraph): said once
+    lines = [f"(tutorial-{name})=", f"# {first.strip()}", "", rest.strip(), ""]
     for i, cell in enumerate(cells):
         src = cell["source"]
         if i == 0:

@@ -1,4 +1,4 @@
-"""Tutorial 2: an adaptive controller for your own model.
+"""Tutorial 3: an adaptive controller for your own model.
 
 The plant is none of the thesis's examples: a lightly damped oscillator (natural frequency
 2 rad/s, damping ratio .02, DC gain 1). You know its nominal model; the true plant loses half
