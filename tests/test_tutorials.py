@@ -4,6 +4,7 @@ Each script is run with the same interpreter in a temporary folder, with its out
 (``EQUIVSYS_TUTORIAL_OUT``) there too; it prints ``wrote PATH`` for every file it writes.
 """
 
+import json
 import os
 import re
 import subprocess
@@ -76,8 +77,7 @@ def test_docs_build_says_what_it_runs(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
     script = TUTORIALS[0]
-    (out / "result.json").write_text(
-        '{"key": "%s", "cells": []}' % ext._fingerprint(script))
+    (out / "result.json").write_text(json.dumps({"key": ext._fingerprint(script), "cells": []}))
     assert ext.run(script, out) == []
     line = capsys.readouterr().out.strip()
     assert line == f"==> tutorial {script.name}: unchanged, reusing its last run"
