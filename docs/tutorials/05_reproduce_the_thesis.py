@@ -33,8 +33,10 @@ OUT.mkdir(parents=True, exist_ok=True)
 def equivsys(*args):
     r = subprocess.run([sys.executable, "-m", "equivsys", *args], capture_output=True,
                        text=True, check=True)
-    lines = [f"(all in {ln[6:]})" if ln.startswith("wrote ") and Path(ln[6:]).is_dir() else ln
-             for ln in r.stdout.splitlines()]  # "wrote PATH" is kept for files only
+    # "wrote PATH" is kept for files only: the closing "wrote DIR: file, file" is shown
+    # as "(in DIR: file, file)"
+    lines = [f"(in {ln[6:]})" if ln.startswith("wrote ") and Path(ln[6:].split(": ")[0]).is_dir()
+             else ln for ln in r.stdout.splitlines()]
     return "\n".join(lines)
 
 
