@@ -2,7 +2,6 @@
 continue -- the outputs are bit-identical to an uninterrupted run. Damaged files and files
 from a newer format are refused."""
 
-import json
 
 import numpy as np
 import pytest
@@ -50,18 +49,11 @@ def test_resume_is_bit_identical_at_random_stop_points(tmp_path, name, horizon):
         assert [e["kind"] for e in ctl.events] == [e["kind"] for e in ref_ctl.events]
 
 
-def _rewrite_header(src, dst, edit):
+def _rewrite_header(src, dst, edit, fix_digest=False):
     """Copy the state file ``src`` to ``dst`` with its JSON header edited by ``edit``."""
-    import io as _io
+    from ._statefile import rewrite
 
-    with np.load(src, allow_pickle=False) as z:
-        entries = {k: z[k] for k in z.files}
-    header = json.loads(entries["__header__"].tobytes().decode())
-    edit(header)
-    entries["__header__"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
-    buf = _io.BytesIO()
-    np.savez(buf, **entries)
-    dst.write_bytes(buf.getvalue())
+    rewrite(src, dst, edit_header=edit, fix_digest=fix_digest)
 
 
 def test_damaged_and_newer_files_are_refused(tmp_path):
@@ -87,7 +79,7 @@ def test_state_file_cannot_name_arbitrary_classes(tmp_path):
     def edit(h):
         h["body"]["kind"] = "os.system"
 
-    _rewrite_header(tmp_path / "c", tmp_path / "evil", edit)
+    _rewrite_header(tmp_path / "c", tmp_path / "evil", edit, fix_digest=True)
     with pytest.raises(StateFileError, match="os.system"):
         AdaptiveController.load_state(tmp_path / "evil")
 
@@ -160,3 +152,23 @@ def test_ctrl_c_leaves_a_checkpoint(tmp_path):
     assert 900 < info.value.k < 1000
     res = resume_run(tmp_path)
     assert np.array_equal(res.record.u, run_scenario(sc).record.u)
+
+
+def test_resume_during_a_probation_is_bit_identical(tmp_path):
+    """The probation after an install (equivsys.controller.probation) lives partly in the
+    compiled step's arrays (its loss test, its end, its tightened limits): a checkpoint taken
+    while it runs resumes it exactly. spacecraft-model-building adds a mode at 50 s (sample
+    1000); samples 1010 and 1190 lie inside its probation."""
+    from equivsys.controller.probation import probation_span
+
+    horizon = 1400
+    ref, ref_ctl = drive("spacecraft-model-building", horizon=horizon)
+    adds = [e for e in ref_ctl.events if e["kind"] == "add-mode"]
+    assert adds and adds[0]["t"] == pytest.approx(50.0)
+    span = probation_span(ref_ctl.cfg)
+    for stop in (1010, 1190):
+        assert 0 < stop * ref_ctl.dt - adds[0]["t"] < span
+        got, ctl = drive("spacecraft-model-building", stop=stop, tmp=tmp_path, horizon=horizon)
+        assert np.array_equal(got, ref), stop
+        assert [e["kind"] for e in ctl.events] == [e["kind"] for e in ref_ctl.events]
+        assert ctl.limits == ref_ctl.limits

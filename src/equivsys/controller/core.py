@@ -51,16 +51,19 @@ from equivsys.controller.consistency import check_parts
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
+from equivsys.controller.probation import Probation, fallback_estimate
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.numerator import WindowState
+from equivsys.models import ArmaModel
 from equivsys.probe import probe_schedule, probe_value
 from equivsys.state import Reader, load_state, register, save_state
 from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
 from equivsys.supervise.config import RULES, SupervisorConfig, SupervisorState
-from equivsys.supervise.merit import MeritTracker
+from equivsys.supervise.merit import C as MERIT_C
+from equivsys.supervise.merit import MeritTracker, rms_value
 from equivsys.supervise.stages import next_stage
 
 __all__ = ["AdaptiveController"]
@@ -202,17 +205,20 @@ class AdaptiveController:
                                         self.cfg.convergence_tol, width=nw)
         self._div = DivergenceMonitor(self.cfg.sigma_lms_div,
                                       max(1, int(round(self.cfg.t_div_s / (ticks * dt)))))
-        self._window = (NumeratorWindow(r, m, history=max(model.n, 1) + 4,
-                                        min_samples=window[0], max_samples=window[1])
-                        if numerator == "batch-ls" else None)
+        # the last window[1] measurements and inputs: the batch-LS numerator's data, and the
+        # records a model update is validated on (supervise.updates.screen_update)
+        self._window: NumeratorWindow | None = NumeratorWindow(
+            r, m, history=max(model.n, 1) + 4, min_samples=window[0], max_samples=window[1])
         self._window_size = tuple(int(w) for w in window)
         self._ident0 = identifier.snapshot()
         self._last_good = compensator
         self._last_good_model = model
         self._last_info: dict = {}
+        self._y_ref: tuple | None = None  # (|y|, |u|) references kept after a fallback
         self._no_window: WindowState | None = None
         self._cf = np.zeros(len(_CF))
         self._ci = np.zeros(len(_CI), dtype=np.int64)
+        self._probation = Probation(self._cf, self._ci)  # the last install's (see _install)
         self._last_pred = np.zeros(r)
         self._probe_u = np.zeros(m)
         cfg = self.cfg
@@ -361,9 +367,8 @@ class AdaptiveController:
         """``u_limit``, ``y_limit`` and ``loss_limit`` in force: those given in the
         :class:`~equivsys.supervise.config.SupervisorConfig`, or derived where it has None
         (:mod:`equivsys.controller.limits`); ``cfg`` keeps the None."""
-        cf = self._cf
-        return Limits(float(cf[_CF["u_limit"]]), float(cf[_CF["y_limit"]]),
-                      float(cf[_CF["loss_limit"]]))
+        u_lim, y_lim = self._probation.limits()  # a probation's tighter ones are not these
+        return Limits(u_lim, y_lim, float(self._cf[_CF["loss_limit"]]))
 
     #: A non-finite measurement is a skipped sample, not an error (the simulator's compiled
     #: loop hands it to :attr:`compiled_step`).
@@ -604,6 +609,9 @@ class AdaptiveController:
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",
                                 "rule": "failure detected (given)"})
+        if status & _k.FALLBACK:  # the probation's loss test failed (compiled step)
+            self._fallback(t, kk, self._probation.loss_rule())
+            return u  # the decision of this tick no longer applies
         if status & _k.DECIDE:
             self._act(int(self._ci[_CI["code"]]), t, kk)
         return u
@@ -612,7 +620,7 @@ class AdaptiveController:
         """Keep the decision-tick rows the compiled step wrote (one block per drain; only the
         last ``trace_limit`` rows are kept)."""
         n = int(self._ci[_CI["trace_n"]])
-        if n == 0:
+        if n <= 0:
             return
         f = self.identifier
         model = (self.model, (f.n_beta, f.r, f.m)) if self.update_kind == "gamma" else None
@@ -703,6 +711,11 @@ class AdaptiveController:
         cfg = self.cfg
         umax = float(np.max(np.abs(u)))
         ymax = float(np.max(np.abs(y)))
+        breach = self._probation.breach_rule(cfg, umax, ymax)
+        if breach is not None:  # the probation's limits, not a protective rule of the config
+            self._fallback(t, kk, breach)
+            return u
+        self._probation.end()  # the protective rule replaces the compensator itself
         rule = (f"control saturation |u| = {umax:.3g}" if umax >= self.limits.u_limit
                 else f"output |y| = {ymax:.3g} beyond y_limit")
         if cfg.protect_action == "open-loop":
@@ -738,9 +751,16 @@ class AdaptiveController:
         return u
 
     # -- supervisor -------------------------------------------------------------------------
+    def _batch(self) -> NumeratorWindow | None:
+        """The window when the numerator comes from batch least squares over it."""
+        if self.numerator == "batch-ls" and self._window is not None and self._window.ready:
+            return self._window
+        return None
+
     def _beta(self, alpha_full, n_beta) -> np.ndarray:
-        if self._window is not None and self._window.ready:
-            return self._window.estimate(alpha_full, n_beta)
+        win = self._batch()
+        if win is not None:
+            return win.estimate(alpha_full, n_beta)
         return self.identifier.beta
 
     def _act(self, code: int, t: float, kk: int) -> None:
@@ -801,39 +821,70 @@ class AdaptiveController:
         return updates.continuous_b11(self.design, G, self.dt)
 
     def _new_compensator(self, action: str):
-        """The compensator and design model of a decided update (:mod:`.supervise.updates`)."""
+        """The compensator and design model of a decided update (:mod:`.supervise.updates`),
+        screened before it may be installed (:func:`~.supervise.updates.screen_update`)."""
         self._last_info = {}
+        self._rho_prev = self.rho
+        cfg, f = self.cfg, self.identifier
         if action == "redesign-regulator":
-            rho = self.rho * self.cfg.g_rho
-            Q = None if self.Q is None else self.Q * self.cfg.g_rho ** (self.changes + 1)
+            rho = self.rho * cfg.g_rho
+            Q = None if self.Q is None else self.Q * cfg.g_rho ** (self.changes + 1)
             comp = updates.redesign_regulator(self.compensator, rho, self.design, Q=Q)
+            self._last_info = updates.screen_update(comp, self.model, cfg)
             self.rho = rho  # only once the design has succeeded
             return comp, None
+        batch = self._batch()
+        data = identified = None
         if action == "update-model" and self.update_kind == "gamma":
-            beta = self._beta(self.model.alpha(), self.identifier.n_beta)
-            comp, model, info = updates.update_gamma(self.model, beta, self.design, self.rho,
-                                                     self.cfg, Q=self.Q)
+            known = self.model.alpha()
+            beta = self._beta(known, f.n_beta)
+            comp, model, info = updates.update_gamma(
+                self.model, beta, self.design, self.rho, cfg, Q=self.Q,
+                alpha=None if batch is not None else f.alpha)
+            data, identified = self._records(), ArmaModel(known, beta)
         elif action == "update-model":  # whole-model realization
-            f = self.identifier
-            comp, model, info = updates.update_realize(
-                f.alpha, self._beta(f.alpha, f.n_beta), self.design, self.rho, self.cfg,
-                self.dt)
+            beta = self._beta(f.alpha, f.n_beta)
+            comp, model, info = updates.update_realize(f.alpha, beta, self.design, self.rho,
+                                                       cfg, self.dt)
+            identified = ArmaModel(f.alpha, beta)
         elif action == "add-mode":
-            f = self.identifier
             if not isinstance(f, IMLMS):
                 raise TypeError(f"add-mode: needs an IMLMS identifier, not {type(f).__name__}")
-            comp, model, info = updates.add_mode(self.model, f, self._window, self.design,
-                                                 self.rho, self.cfg)
+            inc = updates.incremental_model(f, batch)
+            comp, model, info = updates.add_mode(self.model, f, batch, self.design, self.rho,
+                                                 cfg, incremental=inc)
+            data, identified = self._records(), inc[1]
         elif action == "remove-mode":
             comp, model, info = updates.remove_mode(self.model, self.design, self.rho)
         else:
             return None, None
+        if action == "remove-mode":
+            info.update(updates.screen_update(comp, model, cfg))
+        else:
+            # a numerator from the filter needs the filter's data; a batch-LS one its window's
+            n_par = int(np.count_nonzero(f.mu_alpha)) + \
+                int(np.count_nonzero(f.mu_beta)) * f.r * f.m
+            info.update(updates.screen_update(
+                comp, model, cfg, current=self.model, data=data, identified=identified,
+                updates=None if batch is not None else f.updates - int(self._ident0.cnt[1]),
+                parameters=n_par, keep_current=self.update_kind != "gamma",
+                gain_margin=self.update_kind != "realize"))
         self._last_info = info
         return comp, model
+
+    def _records(self):
+        """The recorded ``(Y, U)`` of the data window, oldest first (None without one)."""
+        if self._window is None or self._window.length == 0:
+            return None
+        return self._window.records()
 
     def _install(self, new: Compensator, model: ModalModel | None, action: str,
                  st: SupervisorState) -> None:
         old = self.compensator
+        self._probation.end()  # a later install ends an earlier probation
+        ms = self.merit.compiled_state
+        loss_ref = rms_value(ms.s, ms.c, int(ms.cfg[0]), MERIT_C)  # before the reset below
+        sigma_i_prev = self._sigma_i_prev
         self._last_good, self._last_good_model = old, self.model
         self._open_loop = False
         if model is not None:
@@ -859,7 +910,43 @@ class AdaptiveController:
         elif action == "remove-mode":
             self._modes_added -= 1
             self._restart_imlms()
+        y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
+        self._probation.start(self.cfg, action, st.t, self.dt, loss_ref, sigma_i_prev,
+                              self._rho_prev, y_ref, u_ref)
         self._sync()
+
+    # -- fallback (a failed probation is undone: :mod:`equivsys.controller.probation`) --------
+    def _fallback(self, t: float, kk: int, rule: str) -> None:
+        """Undo the install on probation: the compensator and design model installed before
+        it come back (the fig V-4 "remove the last mode", without waiting for sigma_I)."""
+        p = self._probation.end()
+        assert p is not None
+        bad, good, model = self.compensator, self._last_good, self._last_good_model
+        action = p.action
+        seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
+        good.reset(fallback_estimate(bad.xh, model, self._records(), seg,
+                                     new_space=action == "update-model"
+                                     and self.update_kind == "realize"))
+        self.compensator, self.model = good, model
+        self._last_good, self._last_good_model = good, model
+        self.rho = p.rho
+        self._sigma_i_prev = p.sigma_i_prev
+        self._open_loop = False
+        self.changes += 1
+        self._t_mod = t
+        self._y_ref = (p.y_ref, p.u_ref)  # the failed install's record is no reference
+        self.merit.reset()
+        self._conv.reset()
+        self._div.reset()
+        if action == "add-mode":
+            self._modes_added -= 1
+            self._restart_imlms()
+        elif action == "remove-mode":
+            self._modes_added += 1
+            self._restart_imlms()
+        self._sync()
+        self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
+                            "action": p.undone(), "order": int(good.n)})
 
     def _restart_imlms(self) -> None:
         """A new IMLMS stage over the updated model (:func:`~.supervise.stages.next_stage`)."""

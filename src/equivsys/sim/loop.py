@@ -158,7 +158,8 @@ class Simulation:
         return self.k >= self.N
 
     def run(self, until: int | None = None, progress: Callable[[int, int], None] | None = None,
-            checkpoint: Callable[[Simulation], None] | None = None) -> Record:
+            checkpoint: Callable[[Simulation], None] | None = None,
+            interrupt: Callable[[], bool] | None = None) -> Record:
         """Advance the loop to sample ``until`` (default: the end).
 
         Parameters
@@ -171,6 +172,10 @@ class Simulation:
             Called as ``checkpoint(self)`` after each sample (after each run of compiled
             samples on the compiled path); it decides itself when to save (e.g. every few
             wall-clock seconds).
+        interrupt : callable, optional
+            ``interrupt() -> bool``, asked at the same sample boundaries: True stops the loop
+            there (a signal handler sets it; the loop is then between two samples, with
+            nothing half applied, and :attr:`done` is False).
 
         Returns
         -------
@@ -198,10 +203,12 @@ class Simulation:
                     progress(self.k, self.N)
                 elif k % every == 0 or k == self.N - 1:
                     progress(k + 1, self.N)
-            if checkpoint is not None:
-                checkpoint(self)
             if getattr(self.controller, "stopped", False):  # loss of control: end cleanly
                 self._truncate()
+                break
+            if checkpoint is not None:
+                checkpoint(self)
+            if interrupt is not None and interrupt():
                 break
         if self.done:
             self.record.events = list(self.plant.events)
@@ -347,8 +354,21 @@ class Simulation:
         R.events = [e for e in rec.list("events", 10 ** 6) if isinstance(e, dict)]
         sim.k = k
         sim.ended_early = r.bool("ended_early")
+        if sim.ended_early and N != k:
+            raise ValueError(f"ended_early: a run that ended early has N = k, got {N} and {k}")
+        # every counter of the loop's objects counts the samples the loop ran
         if plant.k != k:
             raise ValueError(f"plant.k: {plant.k} differs from the loop's sample {k}")
+        ck = getattr(ctl, "k", None)
+        if isinstance(ck, int | np.integer) and int(ck) != k:
+            raise ValueError(f"controller.k: {int(ck)} differs from the loop's sample {k}")
+        for i, f in enumerate(idents):
+            if getattr(f, "samples", 0) > k:
+                raise ValueError(f"identifiers[{i}]: {f.samples} samples, more than the "
+                                 f"loop's {k}")
+        m_counts = sim.merit.compiled_state.c
+        if np.any(m_counts > k):
+            raise ValueError(f"merit.c: counts {m_counts.tolist()} exceed the loop's sample {k}")
         return sim
 
 
