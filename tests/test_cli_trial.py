@@ -220,3 +220,8 @@ def test_finding_8_run_summary_lines_are_aligned(tmp_path, capsys):
             ends[short] = ln.index(value, 2 + len(short)) + len(value)
     assert "final loop stable" in ends and len(ends) >= 3
     assert len(set(ends.values())) == 1, ends
+
+
+def test_finding_3_verbose_help_promises_what_it_prints():
+    text = " ".join(run_cli("--help").stdout.split())
+    assert "run, identify: print every metric and the timings" in text

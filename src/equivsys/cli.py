@@ -735,7 +735,8 @@ def build_parser() -> argparse.ArgumentParser:
     verbosity.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
                            help="print errors only")
     verbosity.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
-                           help="print every metric and timing")
+                           help="run, identify: print every metric and the timings; "
+                                "reproduce: the time of each target")
     p = _Parser(prog="equivsys", parents=[common],
                 description="On-line equivalent system identification for adaptive control "
                             "(S. M. Sliwa, 1984): run the thesis's scenarios, reproduce its "
