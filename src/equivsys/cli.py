@@ -749,6 +749,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _reader_gone() -> int:
+    """Point stdout at /dev/null (so the interpreter's final flush cannot fail) and return
+    141, the status of a process ended by SIGPIPE."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 141
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``equivsys`` command.
 
@@ -782,7 +793,11 @@ def main(argv: list[str] | None = None) -> int:
               "(see 'equivsys --help')", file=console.err)
         return 2
     try:
-        return int(args.func(args, console))
+        status = int(args.func(args, console))
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return status
+    except BrokenPipeError:  # `equivsys ... | head`: the reader has gone; stop quietly
+        return _reader_gone()
     except (UsageError, ScenarioError, StateFileError) as exc:
         message = str(exc)
     except (ValueError, OSError) as exc:  # a documented check of the library; a file error
