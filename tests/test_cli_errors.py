@@ -55,7 +55,7 @@ def test_out_that_is_a_file(tmp_path, capsys):
 def test_negative_seed_is_one_line():
     p = run_cli("run", "first-order-demo", "--seed", "-1")
     assert p.returncode == 2
-    assert_one_line_error(p.stderr, "--seed", "expected an integer >= 0, got -1")
+    assert_one_line_error(p.stderr, "--seed", "expected an integer from 0 to 2**63 - 1, got -1")
 
 
 @pytest.mark.parametrize("value", ["0", "-3", "two"])

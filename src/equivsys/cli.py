@@ -161,15 +161,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _int_at_least(low: int) -> Callable[[str], int]:
+def _int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
     def parse(text: str) -> int:
+        want = f">= {low}" if high is None else \
+            f"from {low} to {'2**63 - 1' if high == (1 << 63) - 1 else high}"
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer >= {low}, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
+            raise argparse.ArgumentTypeError(f"expected an integer {want}, got {text!r}") \
+                from None
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"expected an integer {want}, got {value}")
         return value
 
     return parse
@@ -285,8 +287,8 @@ def _add_run(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the run already in the output folder (its files are removed "
                         "first; a folder with a checkpoint is never replaced)")
-    p.add_argument("--seed", type=_int_at_least(0), metavar="N",
-                   help="override the scenario's seed (an integer >= 0)")
+    p.add_argument("--seed", type=_int_at_least(0, (1 << 63) - 1), metavar="N",
+                   help="override the scenario's seed (an integer from 0 to 2**63 - 1)")
     p.add_argument("--max-memory", type=_size, metavar="SIZE",
                    help="refuse a run whose estimated memory exceeds SIZE (default "
                         f"{_fmt_size(_default_limit('memory'))}; e.g. 8G, 500M)")

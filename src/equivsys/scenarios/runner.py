@@ -487,6 +487,10 @@ def _same(a, b) -> bool:
     return a == b or (a != a and b != b)
 
 
+#: The largest seed: a checkpoint stores it as a 64-bit signed integer.
+MAX_SEED = (1 << 63) - 1
+
+
 def run_scenario(scenario: Scenario, seed: int | None = None,
                  progress: Callable[[int, int], None] | None = None, *,
                  checkpoint_dir: str | os.PathLike[str] | None = None,
@@ -531,7 +535,12 @@ def run_scenario(scenario: Scenario, seed: int | None = None,
     """
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
-    seed = int(option(scenario, "seed") if seed is None else seed)
+    seed = option(scenario, "seed") if seed is None else seed
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or \
+            not 0 <= int(seed) <= MAX_SEED:
+        raise ValueError(f"seed: expected an integer from 0 to 2**63 - 1 (what a checkpoint "
+                         f"stores), got {seed!r}")
+    seed = int(seed)
     if "probe" in scenario.data and not ({"supervisor", "model"} & set(scenario.data)):
         raise ScenarioError(f"{scenario.source}: probe: only an adaptive controller "
                             f"([supervisor] or [model]) adds a probe input")

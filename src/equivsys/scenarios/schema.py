@@ -141,7 +141,8 @@ SCHEMA: dict[str, Key | Table] = {
         choices=("identification", "closed-loop"),
         doc="open-loop identification demo or closed-loop run",
     ),
-    "seed": Key("int", nonneg=True, default=0, doc="seed of the numpy Generator"),
+    "seed": Key("int", nonneg=True, max_abs=(1 << 63) - 1, default=0,
+                doc="seed of the numpy Generator (at most 2**63 - 1)"),
     "plant": Table(
         {
             "A": Key("matrix", max_abs=MAX_COEFFICIENT, doc="continuous dynamics matrix (n, n)"),
