@@ -86,7 +86,7 @@ def test_thesis_scenarios_switch_the_rules_off_with_a_reason_in_the_file():
 @pytest.mark.parametrize("y, exc, msg", [
     ("0.01", TypeError, "y: expected real numbers, got str"),
     (True, TypeError, "y: expected real numbers, got bool"),
-    ([True], TypeError, "y: expected real numbers, got an array of bool"),
+    ([True], TypeError, "y: expected real numbers, got bool"),
     ([1 + 2j], TypeError, "y: expected real numbers, got an array of complex128"),
     (np.ma.masked_array([0.01], mask=[True]), TypeError, "y: masked arrays are not accepted"),
     (None, TypeError, "y: expected real numbers, got NoneType"),

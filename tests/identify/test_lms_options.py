@@ -297,7 +297,7 @@ def test_update_accepts_every_real_vector_form_like_arrays(make):
 @pytest.mark.parametrize("make", [lambda: LMS(1), lambda: RLS(1)])
 def test_update_accepts_numbers_for_one_input_and_output(make):
     f, g = make(), make()
-    for y, u in ((1.0, 2), (np.float64(0.5), np.int64(1)), (np.float32(0.25), True)):
+    for y, u in ((1.0, 2), (np.float64(0.5), np.int64(1)), (np.float32(0.25), np.uint8(1))):
         a, b = f.update(y, u), g.update(np.array([float(y)]), np.array([float(u)]))
         assert np.array_equal(a[0], b[0])
     assert np.array_equal(f._buf, g._buf)

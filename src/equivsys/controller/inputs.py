@@ -14,6 +14,8 @@ import numbers
 
 import numpy as np
 
+from equivsys.identify.regressor import non_number
+
 __all__ = ["copy_signal"]
 
 
@@ -58,8 +60,9 @@ def copy_signal(value, out: np.ndarray, name: str, *, finite: bool = False) -> N
     if isinstance(value, np.ma.MaskedArray):
         raise TypeError(f"{name}: masked arrays are not accepted (fill the masked entries, "
                         f"e.g. with nan for a missing measurement)")
-    if isinstance(value, str | bytes | bool | np.bool_) or value is None:
-        raise TypeError(f"{name}: expected real numbers, got {type(value).__name__}")
+    bad = non_number(value)  # text, booleans, None, also inside a list
+    if bad is not None:
+        raise TypeError(f"{name}: expected real numbers, got {bad}")
     if isinstance(value, numbers.Number) and not isinstance(value, numbers.Real):
         raise TypeError(f"{name}: expected real numbers, got {type(value).__name__}")
     try:

@@ -72,14 +72,55 @@ class History:
     index: np.ndarray | None = None
 
 
+def non_number(value) -> str | None:
+    """The type name of the first entry of ``value`` that is not a real number -- text, a
+    boolean, None -- looking inside lists and tuples; None when there is none.
+
+    numpy would turn ``True`` into 1.0 and ``"1"`` into 1.0; a measurement or a setting given
+    that way is a mistake to name, not a number to use.
+
+    Parameters
+    ----------
+    value : object
+        A number, a (nested) list or tuple, or an array.
+
+    Returns
+    -------
+    str or None
+        The offending type's name.
+
+    Examples
+    --------
+    >>> non_number([0.1, True]), non_number([[1, 2.5]]), non_number("1")
+    ('bool', None, 'str')
+    """
+    if isinstance(value, str | bytes | bool | np.bool_) or value is None:
+        return type(value).__name__
+    if isinstance(value, list | tuple):
+        for v in value:
+            bad = non_number(v)
+            if bad is not None:
+                return bad
+    return None
+
+
 def as_real_array(value, name: str) -> np.ndarray:
     """``value`` as a float64 array, rejecting complex, non-numeric and non-finite data."""
     if np.iscomplexobj(value):
         raise TypeError(f"{name}: expected real numbers, got complex values")
+    if isinstance(value, np.ma.MaskedArray):
+        raise TypeError(f"{name}: masked arrays are not accepted (fill the masked entries)")
+    bad = non_number(value)
+    if bad is not None:
+        raise TypeError(f"{name}: expected real numbers, got {bad}")
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(f"an array of {arr.dtype}")
+        arr = arr.astype(np.float64, copy=False)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected real numbers, got {type(value).__name__}") from exc
+        raise TypeError(f"{name}: expected real numbers, got {type(value).__name__} "
+                        f"({exc})") from exc
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: entries must be finite (got NaN or inf)")
     return arr
@@ -152,14 +193,16 @@ def _step_vector(v):
     if type(v) is np.ndarray:
         if v.dtype is _F64 and v.ndim == 1:
             return v
-        if v.ndim > 1 or v.dtype.kind not in "biuf":
+        if v.ndim > 1 or v.dtype.kind not in "iuf":
             return None
         return np.array(v, dtype=np.float64, ndmin=1)
+    if non_number(v) is not None:
+        return None  # the validator names it
     try:
         a = np.array(v, ndmin=1)
     except (TypeError, ValueError):
         return None
-    if a.ndim != 1 or a.dtype.kind not in "biuf":
+    if a.ndim != 1 or a.dtype.kind not in "iuf":
         return None
     return a if a.dtype is _F64 else a.astype(np.float64)
 
