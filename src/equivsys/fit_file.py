@@ -20,6 +20,7 @@ import io
 import json
 import math
 import os
+import stat
 import time
 import warnings
 from collections.abc import Sequence
@@ -298,13 +299,26 @@ def _check_time_column(path: str | os.PathLike, names: Sequence[str], used: list
     return [f"{text}; within the column's rounding, using {dt:g} s"]
 
 
+#: The largest model file read (a model of a few hundred coefficients is a few kB).
+MAX_MODEL_BYTES = 16 << 20
+
+
 def _read_model(path: str | os.PathLike) -> ArmaModel:
     p = Path(path)
     try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):  # a FIFO or a device would block or never end
+            raise FitError(f"known_model: {p}: not a regular file")
+        if st.st_size > MAX_MODEL_BYTES:
+            raise FitError(f"known_model: {p}: larger than {MAX_MODEL_BYTES >> 20} MiB")
         d = json.loads(p.read_text(encoding="utf-8"))
+    except FitError:
+        raise
     except FileNotFoundError:
         raise FitError(f"known_model: {p}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (RecursionError, MemoryError):
+        raise FitError(f"known_model: {p}: not a model file (nested too deep)") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # JSONDecodeError, huge ints
         raise FitError(f"known_model: {p}: not a model file ({str(exc).splitlines()[0]})") \
             from None
     try:

@@ -517,7 +517,26 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if len(text) > 1_000_000:
         raise ScenarioError(f"{src}: file larger than 1 MB")
     try:
-        data = tomllib.loads(text.decode("utf-8"))
+        doc = text.decode("utf-8")
+        _check_key_depth(doc, src)
+        data = tomllib.loads(doc)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: not valid TOML: {exc}") from exc
+    except (RecursionError, MemoryError):  # arrays or inline tables nested thousands deep
+        raise ScenarioError(f"{src}: not a scenario: values nested too deep") from None
     return validate(data, src)
+
+
+#: Dotted keys and table headers of a scenario have a few parts; the TOML parser's cost grows
+#: with the square of their number, so a file of one 50,000-part key would take gigabytes.
+MAX_KEY_PARTS = 32
+
+
+def _check_key_depth(doc: str, src: str) -> None:
+    """ScenarioError when a line's key (before ``=``, or a ``[table]`` header) has more than
+    :data:`MAX_KEY_PARTS` dotted parts (quoted dots counted too: a conservative test)."""
+    for i, line in enumerate(doc.splitlines(), 1):
+        head = line.split("=", 1)[0] if "=" in line else line
+        if head.count(".") >= MAX_KEY_PARTS:
+            raise ScenarioError(f"{src}: line {i}: a key of more than {MAX_KEY_PARTS} dotted "
+                                "parts")
