@@ -91,7 +91,7 @@ def _float(name):
     return property(lambda self: float(self._cf[i]), lambda self, v: self._cf.__setitem__(i, v))
 
 
-@register("adaptive-controller")
+@register("adaptive-controller", version=2)
 class AdaptiveController:
     """Identifier + supervisor + compensator behind one ``step(y, y_com) -> u``.
 

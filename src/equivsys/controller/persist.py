@@ -73,8 +73,54 @@ def controller_state(ctl: Any) -> dict[str, Any]:
         "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
                      _index(ctl.events, ctl._protect_episode)],
         "trace_limit": tr["t"].maxlen,
-        "trace": {key: list(v) for key, v in tr.items()},
+        "trace": _packed_trace(tr),
     }
+
+
+#: The trace's scalar columns, each stored as one 1-D array.
+_TRACE_FLOATS = ("t", "sigma_c", "sigma_i", "sigma_lms", "b11")
+
+
+def _packed_trace(tr: dict) -> dict[str, np.ndarray]:
+    """The trace as a few arrays, however many rows it holds: each scalar column as a 1-D
+    array, the per-row parameter vectors ``theta`` concatenated, with their lengths."""
+    out = {key: np.array(list(tr[key]), dtype=float) for key in _TRACE_FLOATS}
+    out["n_alpha"] = np.array(list(tr["n_alpha"]), dtype=np.int64)
+    rows = list(tr["theta"])
+    out["theta_len"] = np.array([np.size(v) for v in rows], dtype=np.int64)
+    out["theta"] = (np.concatenate([np.ravel(v) for v in rows]).astype(float) if rows
+                    else np.zeros(0))
+    return out
+
+
+def _trace_rows(tr: Reader, limit: int) -> dict[str, deque]:
+    """The trace's deques from their saved form (see :func:`_packed_trace`), every array
+    checked: the row count at most ``limit``, every column as long, the lengths of the
+    parameter vectors non-negative and summing to the concatenation's length, ``n_alpha``
+    within each row; files of the earlier layout (one list per column) are read too."""
+    keys = ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")
+    if isinstance(tr.raw("theta"), list):  # the earlier layout: a list per column
+        rows = {key: deque(tr.list(key, limit), maxlen=limit) for key in keys}
+        if len({len(v) for v in rows.values()}) > 1:
+            raise ValueError("trace: its columns have different lengths")
+        return rows
+    cols = {key: tr.array(key, (None,), finite=key == "t") for key in _TRACE_FLOATS}
+    n = cols["t"].shape[0]
+    if n > limit:
+        raise ValueError(f"trace: {n} rows, more than its limit {limit}")
+    lens = _int_array(tr, "theta_len", (n,))
+    n_alpha = _int_array(tr, "n_alpha", (n,))
+    flat = tr.array("theta", (int(lens.sum()),), finite=False)
+    for key in _TRACE_FLOATS:
+        if cols[key].shape != (n,):
+            raise ValueError(f"trace.{key}: {cols[key].shape[0]} rows, trace.t has {n}")
+    if np.any(n_alpha > lens):
+        raise ValueError("trace.n_alpha: more denominator entries than a row's parameters")
+    theta = np.split(flat, np.cumsum(lens)[:-1]) if n else []
+    out = {key: deque(cols[key].tolist(), maxlen=limit) for key in _TRACE_FLOATS}
+    out["theta"] = deque(theta, maxlen=limit)
+    out["n_alpha"] = deque(n_alpha.tolist(), maxlen=limit)
+    return {key: out[key] for key in keys}
 
 
 def _index(events: list, ev) -> int | None:
@@ -234,14 +280,7 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     info = r.raw("last_info")
     ctl._last_info = info if isinstance(info, dict) else {}
     limit = r.int("trace_limit", 1, 10 ** 9)
-    tr = r.sub("trace")
-    rows = {}
-    for key in ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11"):
-        vals = tr.list(key, limit)
-        rows[key] = deque(vals, maxlen=limit)
-    if len({len(v) for v in rows.values()}) > 1:
-        raise ValueError("trace: its columns have different lengths")
-    ctl._trace_rows = rows
+    ctl._trace_rows = _trace_rows(r.sub("trace"), limit)
     ctl._probation.restore(_probation(r))
     if r.has("y_ref"):
         ref = r.array("y_ref", (2,))
