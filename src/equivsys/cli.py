@@ -329,22 +329,32 @@ def _fmt_size(n: float) -> str:
 _RUN_FILES = ("summary.json", "timeseries.csv", "parameters.csv")
 
 
-def _run_files(out: Path) -> list[str]:
-    """The files of the run in ``out`` (those summary.json lists, or the known names)."""
+def _own_files(out: Path) -> dict[str, list[str]]:
+    """The files equivsys wrote in ``out``, by what wrote them: ``"another run"`` (the names
+    ``summary.json`` lists, or the known names) and ``"an identify result"`` (those
+    ``fit.json`` lists, or the names :data:`equivsys.fit_file.FILES`), each list starting
+    with the file that lists the others; kinds with no file there are left out."""
     import json
 
-    names = {n for n in _RUN_FILES if (out / n).is_file()}
-    try:
-        listed = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        listed = None
-    if isinstance(listed, dict):
-        for key in ("files", "figures"):
-            for n in listed.get(key) or ():
-                if (isinstance(n, str) and n and "/" not in n and os.sep not in n
-                        and n not in (".", "..") and (out / n).is_file()):
-                    names.add(n)
-    return sorted(names)
+    from equivsys.fit_file import FILES
+
+    found = {}
+    for what, index, known in (("another run", "summary.json", _RUN_FILES),
+                               ("an identify result", "fit.json", FILES)):
+        names = {n for n in known if (out / n).is_file()}
+        try:
+            listed = json.loads((out / index).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            listed = None
+        if isinstance(listed, dict):
+            for key in ("files", "figures"):
+                for n in listed.get(key) or ():
+                    if (isinstance(n, str) and n and "/" not in n and os.sep not in n
+                            and n not in (".", "..") and (out / n).is_file()):
+                        names.add(n)
+        if names:  # the file that lists the others first: it says what the folder holds
+            found[what] = sorted(names, key=lambda n: (n != index, n))
+    return found
 
 
 def _leftovers(out: Path) -> list[Path]:
@@ -371,17 +381,19 @@ def _clear(paths: list[Path]) -> None:
 
 
 def _check_out(out: Path, overwrite: bool) -> list[Path]:
-    """Refuse an output folder that holds a checkpoint, or another run unless ``overwrite``;
-    the files to remove before the run."""
+    """Refuse an output folder (``run --out``, ``identify --out``) that holds a checkpoint,
+    or another run's or identify's files unless ``overwrite``; the files to remove (those
+    equivsys wrote there, and a killed equivsys's leftovers)."""
     from equivsys.scenarios.runner import CHECKPOINT
 
     if (out / CHECKPOINT).exists():
         raise UsageError(f"--out {out}: holds the checkpoint of an interrupted run; continue "
                          f"it with 'equivsys run --resume {out}' (a folder with a checkpoint "
                          f"is never replaced: delete {CHECKPOINT} to discard it)")
-    files = _run_files(out) if out.is_dir() else []
+    found = _own_files(out) if out.is_dir() else {}
+    files = list(dict.fromkeys(n for names in found.values() for n in names))
     if files and not overwrite:
-        raise UsageError(f"--out {out}: holds another run ({', '.join(files[:3])}"
+        raise UsageError(f"--out {out}: holds {' and '.join(found)} ({', '.join(files[:3])}"
                          f"{', ...' if len(files) > 3 else ''}); pass --overwrite to replace "
                          "it, or choose another folder")
     return [out / n for n in files] + _leftovers(out)
@@ -623,6 +635,10 @@ def _add_identify(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--split", type=float, default=0.7, metavar="FRACTION",
                    help="estimation fraction, the rest is held out (default 0.7)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the run or identify result already in the output folder "
+                        "(its files are removed; a folder with a checkpoint is never "
+                        "replaced)")
     p.add_argument("--known-model", metavar="FILE",
                    help="imlms: a model.json whose modes are held fixed")
     p.add_argument("--mu", type=float,
@@ -675,6 +691,9 @@ def _cmd_identify(args: argparse.Namespace, console: _Console) -> int:
         except ValueError:
             raise UsageError(f"--order {order}: expected a positive integer or 'auto'") \
                 from None
+    # the same folder rules as 'run --out'; the old files go only once the new ones are
+    # written, so that a bad input leaves the folder as it was
+    stale = _check_out(Path(args.out), args.overwrite)
     try:
         res = identify_file(args.data, columns(args.input), columns(args.output), args.dt,
                             order, args.method, out=args.out, split=args.split,
@@ -685,6 +704,7 @@ def _cmd_identify(args: argparse.Namespace, console: _Console) -> int:
         raise UsageError(f"{exc.detail}: reduce --mu (or use --method nlms)") from None
     except ValueError as exc:
         raise UsageError(_as_option(str(exc), _IDENTIFY_OPTIONS)) from None
+    _clear([p for p in stale if p.name not in {Path(f).name for f in res.files}])
     for note in res.notes:
         console.warn(_as_option(note, _IDENTIFY_OPTIONS))
     sel = res.summary["order_selection"]

@@ -1,8 +1,8 @@
-"""The output folder of `equivsys run` never destroys data: another run's folder is refused
-unless --overwrite (which removes that run's files first, and only those), a folder with a
-checkpoint is left to --resume, scenario names cannot leave results/, an unwritable folder is
-an error before the simulation, files are 0666 less the umask, and summary.json is strict
-JSON."""
+"""The output folder of `equivsys run` and `equivsys identify` never destroys data: another
+run's or identify's folder is refused unless --overwrite (which removes that run's files, and
+only those), a folder with a checkpoint is left to --resume, scenario names cannot leave
+results/, an unwritable folder is an error before the simulation, files are 0666 less the
+umask, and summary.json is strict JSON."""
 
 import json
 import math
@@ -13,9 +13,12 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from equivsys.cli import main
+from equivsys.datafile import write_csv
+from equivsys.fit_file import FILES
 from equivsys.io import atomic_write_json, strict_json
 from equivsys.scenarios import RunInterrupted, ScenarioError, load_scenario, run_scenario
 from equivsys.scenarios.runner import CHECKPOINT
@@ -79,6 +82,89 @@ def test_a_folder_with_a_checkpoint_is_left_to_resume(tmp_path, capsys):
     assert main(["reproduce", "table-3.2", "--out", str(out)]) == 2
     assert [p.name for p in out.iterdir()] == [CHECKPOINT]
     assert main(["run", "--resume", str(out), "-q"]) == 0
+
+
+def _first_order_record(path: Path, n: int = 300) -> Path:
+    """A first-order record y(k) = .9 y(k-1) + .4 u(k-1) (eq 2.1 with n = m = r = 1)."""
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal(n)
+    y = np.zeros(n)
+    for k in range(1, n):
+        y[k] = 0.9 * y[k - 1] + 0.4 * u[k - 1]
+    return write_csv(path, ["u", "y"], np.column_stack((u, y)))
+
+
+def _identify(rec: Path, out: Path, *extra: str) -> int:
+    return main(["identify", str(rec), "--input", "u", "--output", "y", "--dt", "0.1",
+                 "--order", "1", "--out", str(out), "-q", *extra])
+
+
+def _contents(out: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in out.iterdir()}
+
+
+def test_identify_into_a_checkpoint_folder_is_refused(tmp_path, capsys):
+    """Attack on identify --out: it wrote model.json, fit.json and PNGs beside an interrupted
+    run's checkpoint; the folder is left to --resume, with or without --overwrite."""
+    rec = _first_order_record(tmp_path / "r.csv")
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted):
+        run_scenario(load_scenario("dutch-roll-bias"), checkpoint_dir=out, stop_at=500)
+    before = _contents(out)
+    assert list(before) == [CHECKPOINT]
+    for extra in ([], ["--overwrite"]):
+        assert _identify(rec, out, *extra) == 2
+        _one_line(capsys.readouterr().err, f"--out {out}", "checkpoint", "--resume")
+        assert _contents(out) == before
+    assert main(["run", "--resume", str(out), "-q"]) == 0
+
+
+def test_identify_into_a_run_folder_is_refused_without_overwrite(tmp_path, capsys):
+    """Attack on identify --out: it wrote into another run's folder, mixing the two; now
+    refused, and --overwrite removes that run's files (those its summary.json lists) and only
+    those."""
+    rec = _first_order_record(tmp_path / "r.csv")
+    out = tmp_path / "run"
+    assert main(["run", "first-order-demo", "--out", str(out), "-q"]) == 0
+    (out / "notes.txt").write_text("mine")
+    before = _contents(out)
+    old = set(json.loads((out / "summary.json").read_text())["files"])
+    assert {"summary.json", "timeseries.csv", "parameters.csv"} <= old
+    assert _identify(rec, out) == 2
+    _one_line(capsys.readouterr().err, f"--out {out}", "holds another run", "summary.json",
+              "--overwrite")
+    assert _contents(out) == before
+    # a bad input with --overwrite fails before anything is removed
+    assert main(["identify", str(rec), "--input", "v", "--output", "y", "--dt", "0.1",
+                 "--out", str(out), "--overwrite", "-q"]) == 2
+    _one_line(capsys.readouterr().err, "no column 'v'")
+    assert _contents(out) == before
+    assert _identify(rec, out, "--overwrite") == 0
+    assert {p.name for p in out.iterdir()} == set(FILES) | {"notes.txt"}
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_identify_twice_into_one_folder_needs_overwrite(tmp_path, capsys):
+    """Attack on identify --out: a second identify silently replaced the first one's
+    model.json; now refused without --overwrite, and 'run --out' refuses the folder too."""
+    rec = _first_order_record(tmp_path / "r.csv")
+    out = tmp_path / "fit"
+    assert _identify(rec, out) == 0
+    first = _contents(out)
+    assert set(first) == set(FILES)
+    assert main(["identify", str(rec), "--input", "u", "--output", "y", "--dt", "0.1",
+                 "--order", "2", "--out", str(out), "-q"]) == 2
+    _one_line(capsys.readouterr().err, f"--out {out}", "holds an identify result",
+              "model.json", "--overwrite")
+    assert _contents(out) == first
+    assert main(["run", "first-order-demo", "--out", str(out), "-q"]) == 2
+    _one_line(capsys.readouterr().err, f"--out {out}", "holds an identify result")
+    assert _contents(out) == first
+    assert main(["identify", str(rec), "--input", "u", "--output", "y", "--dt", "0.1",
+                 "--order", "2", "--out", str(out), "-q", "--overwrite"]) == 0
+    model = json.loads((out / "model.json").read_text())
+    assert model != json.loads(first["model.json"])
+    assert set(_contents(out)) == set(FILES)
 
 
 @pytest.mark.parametrize("name", ["../../../x", "/tmp/abs", "a/b", "..", ".hidden", "a\\b",
