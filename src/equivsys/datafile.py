@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -166,13 +167,16 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     """
     p = Path(path)
     try:
-        size = p.stat().st_size
+        st = p.stat()
     except FileNotFoundError:
         raise DataFileError(f"{p}: no such file") from None
     except OSError as exc:
         raise DataFileError(f"{p}: cannot read ({exc.strerror})") from None
     if p.is_dir():
         raise DataFileError(f"{p}: is a folder, expected a data file")
+    if not stat.S_ISREG(st.st_mode):  # a FIFO would block for ever, a device never end
+        raise DataFileError(f"{p}: not a regular file, expected a data file")
+    size = st.st_size
     if size > MAX_BYTES:
         raise DataFileError(f"{p}: {size} bytes is too large for a record")
     try:
@@ -188,11 +192,13 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     hline, header = lines[0]
     sep = next((s for s in (",", ";", "\t") if s in header), None)
     names = _split(header, sep)
+    seen: set[str] = set()
     for k, name in enumerate(names, start=1):
         if not name:
             raise DataFileError(f"{p}: line {hline}: column {k} has no name")
-        if names.count(name) > 1:
+        if name in seen:  # one pass: a header of many columns is read in linear time
             raise DataFileError(f"{p}: line {hline}: column name {name!r} appears twice")
+        seen.add(name)
     if all(_is_number(n) for n in names):
         raise DataFileError(f"{p}: line {hline}: expected a header row of column names, got "
                             "numbers")

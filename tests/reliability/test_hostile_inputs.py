@@ -49,3 +49,27 @@ def test_fifo_or_device_as_known_model_is_refused_not_waited_on(tmp_path):
     for known in (fifo, "/dev/zero"):
         p = _identify(tmp_path, known)
         assert p.returncode == 2 and "not a regular file" in p.stderr, p.stderr
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_fifo_or_device_as_data_file_is_refused_not_waited_on(tmp_path):
+    fifo = tmp_path / "data.csv"
+    os.mkfifo(fifo)
+    code = ("import sys\nfrom equivsys.datafile import DataFileError, read_csv\n"
+            "try:\n    read_csv(sys.argv[1])\nexcept DataFileError as e:\n    print(e)\n")
+    for path in (fifo, "/dev/zero"):  # in a subprocess: a reader that blocks fails the test
+        p = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                           text=True, timeout=60)
+        assert "not a regular file" in p.stdout, (p.stdout, p.stderr)
+
+
+def test_a_header_of_many_columns_is_read_in_linear_time(tmp_path):
+    from equivsys.datafile import read_csv
+
+    names = [f"c{i}" for i in range(100_000)]
+    p = tmp_path / "wide.csv"
+    p.write_text(",".join(names) + "\n" + ",".join("1" for _ in names) + "\n")
+    t0 = time.process_time()
+    t = read_csv(p, columns=["c7"])
+    assert time.process_time() - t0 < 20  # a quadratic scan of the header takes minutes
+    assert t.columns(["c7"]).ravel().tolist() == [1.0]
