@@ -161,10 +161,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+#: ``equivsys.scenarios.schema.MAX_SEED``, written out so that the command line starts without
+#: importing the scenarios package (and numba); tests/reliability/test_seed_range.py checks both.
+MAX_SEED = (1 << 63) - 1
+
+
 def _int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
     def parse(text: str) -> int:
         want = f">= {low}" if high is None else \
-            f"from {low} to {'2**63 - 1' if high == (1 << 63) - 1 else high}"
+            f"from {low} to {'2**63 - 1' if high == MAX_SEED else high}"
         try:
             value = int(text)
         except ValueError:
@@ -287,7 +292,7 @@ def _add_run(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace the run already in the output folder (its files are removed "
                         "first; a folder with a checkpoint is never replaced)")
-    p.add_argument("--seed", type=_int_at_least(0, (1 << 63) - 1), metavar="N",
+    p.add_argument("--seed", type=_int_at_least(0, MAX_SEED), metavar="N",
                    help="override the scenario's seed (an integer from 0 to 2**63 - 1)")
     p.add_argument("--max-memory", type=_size, metavar="SIZE",
                    help="refuse a run whose estimated memory exceeds SIZE (default "

@@ -39,3 +39,10 @@ def test_run_scenario_seed_out_of_range_is_refused(seed):
 def test_largest_seed_runs():
     res = run_scenario(load_scenario("first-order-demo"), seed=(1 << 63) - 1)
     assert res.seed == (1 << 63) - 1
+
+
+def test_one_seed_bound_for_the_command_line_and_the_scenarios():
+    from equivsys import cli
+    from equivsys.scenarios import schema
+
+    assert cli.MAX_SEED == schema.MAX_SEED == (1 << 63) - 1

@@ -22,6 +22,7 @@ from equivsys.identify import estimate_numerator
 from equivsys.identify.regressor import History
 from equivsys.models import ArmaModel, discretize, parameter_error, theoretical_arma
 from equivsys.scenarios.loader import Scenario, ScenarioError, option
+from equivsys.scenarios.schema import MAX_SEED
 from equivsys.sim.plants import simulate_open_loop
 from equivsys.sim.signals import sample_times
 
@@ -486,9 +487,6 @@ def _same(a, b) -> bool:
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     return a == b or (a != a and b != b)
 
-
-#: The largest seed: a checkpoint stores it as a 64-bit signed integer.
-MAX_SEED = (1 << 63) - 1
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None,

@@ -130,6 +130,10 @@ _MODE = Table(
     doc="one second-order mode, blocks (3.26)-(3.28)",
 )
 
+
+#: The largest seed: a checkpoint stores it as a 64-bit signed integer.
+MAX_SEED = (1 << 63) - 1
+
 SCHEMA: dict[str, Key | Table] = {
     "name": Key("str", required=True,
                 doc="scenario name, the output folder's (no path separators, no '..', not "
@@ -141,7 +145,7 @@ SCHEMA: dict[str, Key | Table] = {
         choices=("identification", "closed-loop"),
         doc="open-loop identification demo or closed-loop run",
     ),
-    "seed": Key("int", nonneg=True, max_abs=(1 << 63) - 1, default=0,
+    "seed": Key("int", nonneg=True, max_abs=MAX_SEED, default=0,
                 doc="seed of the numpy Generator (at most 2**63 - 1)"),
     "plant": Table(
         {
