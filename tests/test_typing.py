@@ -46,8 +46,8 @@ def test_public_signature_is_annotated(qualname, obj):
 def test_the_check_covers_the_public_modules():
     modules = {o.__module__ for _, o in CHECKED}
     for m in ("equivsys.models", "equivsys.realize", "equivsys.design.synthesis",
-              "equivsys.report.figures", "equivsys.cli", "equivsys.io", "equivsys.systems",
-              "equivsys.studies", "equivsys.supervise.updates"):
+              "equivsys.report.figures", "equivsys.cli.entry", "equivsys.cli.console",
+              "equivsys.io", "equivsys.systems", "equivsys.studies", "equivsys.supervise.updates"):
         assert m in modules, m
     assert len(CHECKED) > 150
 
