@@ -62,10 +62,24 @@ WINDOWS = ("0_50s", "50_100s", "100_150s")
 LONG = {"sampling": {"duration_s": 150.0}, "merit": {"windows": [[0, 50], [50, 100], [100, 150]]}}
 
 
+#: The start this calibration was made with: the rigid-body design at [design]'s rho_C = 100,
+#: the probation's default |u| test and the stage step sizes calibrated here. The shipped
+#: scenario has since started on a low-authority design (research/noise_sweep.py --initial,
+#: docs/faults.md); every run here applies this start first, so that the numbers of
+#: docs/chapter6.md stay reproducible.
+CALIBRATION_START = {"compensator": {"rho_regulator": None},
+                     "supervisor": {"fallback_u_ratio": None},
+                     "identifier": {"mu_alpha": [3.0, 0.0, 7.0, 0.0]}}
+
+
 def variant(name: str, overrides: dict):
     """The scenario ``name`` with ``{table: {key: value}}`` overrides (None deletes a key, a
-    table given as None is removed)."""
+    table given as None is removed); spacecraft-mimo with :data:`CALIBRATION_START` first."""
     d = copy.deepcopy(load_scenario(name).data)
+    if name == "spacecraft-mimo":
+        overrides = {**CALIBRATION_START, **{k: {**CALIBRATION_START.get(k, {}), **(v or {})}
+                                             if v is not None else None
+                                             for k, v in overrides.items()}}
     for table, kv in overrides.items():
         if kv is None:
             d.pop(table, None)
@@ -243,7 +257,7 @@ def main(argv) -> None:
     for k, (z, w, tau) in rigid_only_loops().items():
         print(f"   {k:24s} |z| = {z:.5f} at {w:.3f} rad/unit, e-folding {tau:.1f} units")
     shipped = run_scenario(variant("spacecraft-mimo", {"probe": None}))
-    probed = run_scenario(load_scenario("spacecraft-mimo"))
+    probed = run_scenario(variant("spacecraft-mimo", {}))
     print("2. inputs of spacecraft-mimo without the probe per 50-unit window: corr(u1, u2), "
           "singular values, u1/u2")
     m = plant_modes(load_scenario("spacecraft-mimo"))
@@ -309,7 +323,7 @@ def probe_section(argv, probed, plain, siso_exact, siso_imlms) -> None:
     ex = initial_model(variant("spacecraft-mimo-exact",
                                {"compensator": {"model_modes": [1, 2, 3]}}))
     for tag, sc in (("no probe", variant("spacecraft-mimo", {"probe": None})),
-                    ("probe", load_scenario("spacecraft-mimo"))):
+                    ("probe", variant("spacecraft-mimo", {}))):
         sim = build_simulation(sc, 1)
         sim.run()
         g = orthogonal_gain(sim.controller.model, v)

@@ -10,6 +10,9 @@ the repository root:
 * ``python research/noise_sweep.py --ablation`` -- also the sweep with each check off in turn
   (and the thesis's supervisor alone), plus the noise-free reproductions under each setting;
   pins ``ABLATION`` and regenerates docs/faults.md.
+* ``python research/noise_sweep.py --initial`` -- also spacecraft-mimo's initial-design
+  search (``[compensator] rho_regulator`` x the probation's ``fallback_u_ratio``), which chose
+  that scenario's low-authority start; pins ``INITIAL``.
 
 Two worker processes (the machine is shared). A full sweep is 120 runs, about a minute.
 """
@@ -23,6 +26,8 @@ import sys
 import time
 from multiprocessing import Pool
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -65,6 +70,125 @@ def sweep(sup=None, fractions=matrix.NOISE_FRACTIONS, seeds=matrix.NOISE_SEEDS) 
         return dict(pool.map(_cell, jobs, chunksize=1))
 
 
+#: The --initial search: spacecraft-mimo's initial design weight rho_C ([compensator]
+#: rho_regulator; the shipped [design] value is 100) and the probation's |u| ratio (3 is the
+#: default; 1e9: off).
+INITIAL_RHO = (0.01, 0.1, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 10.0, 30.0, 100.0)
+INITIAL_FU = (3.0, 1e9)
+
+
+def _initial_radius(rho: float) -> float:
+    """Spectral radius of spacecraft-mimo's initial loop (compensator designed at
+    ``rho_regulator = rho``) with the true discretized plant."""
+    from scipy.signal import cont2discrete
+
+    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+    from equivsys.scenarios import build_controller, validate
+    from equivsys.scenarios._build_plant import continuous_plant, sample_period
+
+    d = matrix.noise_data("spacecraft-mimo", 0.0, None,
+                          {"compensator": {"rho_regulator": rho}})
+    sc = validate(d, "spacecraft-mimo --initial")
+    comp = build_controller(sc).compensator
+    P = continuous_plant(sc)
+    A, B, H = (np.asarray(v) for v in (P.A, P.B, P.H))
+    Ad, Bd, Hd, _, _ = cont2discrete((A, B, H, np.zeros((H.shape[0], B.shape[1]))),
+                                     sample_period(sc))
+    return spectral_radius(closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C,
+                                              Phi_plant=Ad, Gamma_plant=Bd, H_plant=Hd))
+
+
+#: The stage step sizes the start was searched with (those of the rho_C = 100 calibration,
+#: research/calibrate_mimo.py); STEP_GRID then re-places the modes at the chosen start.
+CALIBRATION_MU_ALPHA = [3.0, 0.0, 7.0, 0.0]
+#: Factors on the stage-1 and stage-2 mu_alpha of CALIBRATION_MU_ALPHA (mu_beta as shipped).
+STEP_GRID = ((1.0, 1.0), (5.0, 0.5), (10.0, 0.5), (20.0, 0.5), (24.0, 0.5), (26.0, 0.5),
+             (26.0, 0.7), (26.0, 1.0), (28.0, 0.5), (40.0, 0.5))
+
+
+def _initial_cell(args):
+    rho, fu, fraction, seed = args
+    over = {"compensator": {"rho_regulator": rho}, "supervisor": {"fallback_u_ratio": fu},
+            "identifier": {"mu_alpha": CALIBRATION_MU_ALPHA}}
+    return args, matrix.noise_run("spacecraft-mimo", fraction, seed, None, over)
+
+
+def _step_cell(args):
+    a1, a2 = args
+    mu = [CALIBRATION_MU_ALPHA[0] * a1, 0.0, CALIBRATION_MU_ALPHA[2] * a2, 0.0]
+    return args, matrix.noise_run("spacecraft-mimo", 0.0, 1, None,
+                                  {"identifier": {"mu_alpha": mu}})
+
+
+def step_search() -> dict:
+    """Stage step sizes at the shipped start (:data:`STEP_GRID`): ``(a1, a2) -> (identified
+    frequencies rad/unit, noise-free sigma_c per output over 100-150)``."""
+    with Pool(2) as pool:
+        res = dict(pool.map(_step_cell, STEP_GRID))
+    out = {}
+    for key, r in res.items():
+        freqs = [round(float(w), 3) for w in r["mode_frequencies"]]
+        out[key] = (freqs, round(float(r["windows"]["sigma_c_100_150s"] / np.sqrt(2)), 4))
+    return out
+
+
+def initial_search() -> dict:
+    """The --initial search (see :data:`INITIAL_RHO`): ``(rho, fu) -> (radius, noise-free
+    sigma_c per output over 100-150, installs, fallbacks, noise cells diverged of 15)``."""
+    jobs = [(rho, fu, f, s) for rho in INITIAL_RHO for fu in INITIAL_FU
+            for f, s in [(0.0, 1)] + [(f, s) for f in matrix.NOISE_FRACTIONS
+                                      for s in matrix.NOISE_SEEDS]]
+    with Pool(2) as pool:
+        res = dict(pool.map(_initial_cell, jobs, chunksize=4))
+    out = {}
+    r_out = 2  # spacecraft-mimo's outputs: sigma_c per output = sigma_c / sqrt(2)
+    for rho in INITIAL_RHO:
+        rad = round(_initial_radius(rho), 6)
+        for fu in INITIAL_FU:
+            free = res[(rho, fu, 0.0, 1)]
+            noisy = [res[(rho, fu, f, s)] for f in matrix.NOISE_FRACTIONS
+                     for s in matrix.NOISE_SEEDS]
+            sig = free["windows"]["sigma_c_100_150s"] / np.sqrt(r_out)
+            out[(rho, fu)] = (rad, round(float(sig), 4), free["events"].get("add-mode", 0),
+                              free["events"].get("fallback", 0),
+                              sum(bool(v["diverged"]) for v in noisy))
+    return out
+
+
+def biased_modes(cutoff_rad_s: float = 3.0) -> dict:
+    """The equation-error bias behind spacecraft-mimo's refusals: the IMLMS of its first stage
+    run offline over the noise-free loop's first 50 s (measurements plus white noise of each
+    sweep level, seed 0), with and without the same second-order Butterworth low-pass on y
+    and u; returns ``fraction -> (identified frequency, rad/s, raw; the same prefiltered)``."""
+    from scipy import signal
+
+    from equivsys.scenarios import validate
+    from equivsys.scenarios.build import build_adaptive_identifier, build_simulation
+    from equivsys.scenarios.closed_loop import finish_closed_loop
+
+    sc = validate(matrix.noise_data("spacecraft-mimo", 0.0), "spacecraft-mimo")
+    sim = build_simulation(sc, 1)
+    sim.run()
+    rec, ctl, _ = finish_closed_loop(sc, sim)
+    dt = ctl.dt
+    k_end = int(round(50.0 / dt))
+    b, a = signal.butter(2, cutoff_rad_s * dt / np.pi)
+    rng = np.random.default_rng(0)
+    out = {}
+    for f in (0.0,) + tuple(matrix.NOISE_FRACTIONS):
+        Y = rec.y + rng.standard_normal(rec.y.shape) * f * sc.data["command"]["y_amp"]
+        row = []
+        for Yi, Ui in ((Y, rec.u), (signal.lfilter(b, a, Y, axis=0),
+                                    signal.lfilter(b, a, rec.u, axis=0))):
+            flt = build_adaptive_identifier(sc)
+            for k in range(k_end):
+                flt.update(Yi[k], Ui[k])
+            z = np.roots(np.r_[1.0, -np.asarray(flt.model.alpha)]).astype(complex)
+            row.append(round(float(np.max(np.abs(np.log(z)))) / dt, 3))
+        out[f] = tuple(row)
+    return out
+
+
 def _pin(name: str, text: str) -> None:
     """Replace the block between ``# <name>:begin`` and ``# <name>:end`` in matrix.py."""
     path = ROOT / "tests" / "faults" / "matrix.py"
@@ -86,8 +210,25 @@ def ablation_text(rows) -> str:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ablation", action="store_true", help="also run the ablation")
+    ap.add_argument("--initial", action="store_true",
+                    help="also run spacecraft-mimo's initial-design search")
     args = ap.parse_args(argv)
     t0 = time.time()
+    if args.initial:
+        found = initial_search()
+        body = "".join(f"    {k!r}: {v!r},\n" for k, v in found.items())
+        _pin("INITIAL", "INITIAL: dict = {\n" + body + "}\n")
+        for k, v in found.items():
+            print("initial", k, v)
+        steps = step_search()
+        _pin("STEPS", "STEPS: dict = {\n" + "".join(f"    {k!r}: {v!r},\n"
+                                                     for k, v in steps.items()) + "}\n")
+        for k, v in steps.items():
+            print("steps", k, v)
+        bias = biased_modes()
+        _pin("BIAS", "BIAS: dict = {\n" + "".join(f"    {k!r}: {v!r},\n"
+                                                   for k, v in bias.items()) + "}\n")
+        print("bias", bias)
     res = sweep()
     lines = ["NOISE_SIGMA_C = {\n"]
     for (name, f, s), r in res.items():

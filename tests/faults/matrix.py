@@ -159,41 +159,108 @@ NOISE_FRACTIONS = (0.0004, 0.004, 0.04)
 NOISE_SEEDS = (1, 2, 3, 4, 5)
 
 #: Why the cells of a scenario diverge (every cell not in NOISE_DIVERGED must not diverge).
-NOISE_DIVERGED_WHY = {
-    "spacecraft-mimo": (
-        "the scenario's initial compensator (designed on the exact rigid body) is unstable on "
-        "the true plant (loop radius 1.0021 per sample). Under noise the IMLMS's flexible "
-        "modes are equation-error biased (at the first decision, 1.04 rad/s noise-free, 2.1 at "
-        "0.04 %, 18 at 0.4 %, 46 at 4 %: the known denominator's second difference multiplies "
-        "the noise's variance by 6 and the 1 rad/s mode's power by (omega T)^2 = .0025) and "
-        "fail the output-error validation; the rigid-body loop is kept and drifts out, max "
-        "|y| 4.6 to 5.4 at 150 s against y_limit = 10 y_amp = 5, so a cell diverges or not "
-        "by where the drift stands when the run ends. Tried and not kept: a longer "
-        "identification before the first install (the bias grows with time: at 0.04 % the "
-        "identified frequency rises steadily from 0.9 to 3.3 rad/s over 130 s); an "
-        "output-error refit of the refused mode over the recorded window (it finds the true "
-        "1.00 rad/s at every noise level, but the compensator designed on the refit mode is "
-        "undone by the probation within 3 to 9 s and the runs then diverge further, max |y| "
-        "27 to 75; why that design fails was not found); a looser validation (0.95, the "
-        "ablation below), which accepts the biased 0.04 % modes and holds those 5 cells "
-        "(max |y| 0.80, as noise-free) but installs worse modes in spacecraft-model-building "
-        "at 0.4 % (max |y| 2.0 to 2.6 instead of 0.62, sigma_c 1.6 to 2.1 times larger)")}
+NOISE_DIVERGED_WHY: dict = {}
+
+
+def mimo_start() -> str:
+    """The paragraph of docs/faults.md on spacecraft-mimo's start, its numbers from
+    :data:`BIAS` and :data:`INITIAL`."""
+    raw = {f: v[0] for f, v in BIAS.items()}
+    pct = ", ".join(f"{raw[f]:.3g} at {100 * f:g} %" for f in NOISE_FRACTIONS if f in raw)
+    lowpass = ", ".join(f"{v[1]:.3g}" for v in BIAS.values())
+    shipped = INITIAL.get((100.0, 3.0))
+    drift = (f" ({shipped[4]} of the 15 cells diverged, loop radius {shipped[0]:.4f} per "
+             "sample)") if shipped else ""
+    return (
+        "Under sensor noise the equation-error IMLMS's flexible modes are biased (its first "
+        "stage run offline over the noise-free loop's first 50 s plus noise identifies "
+        f"{raw.get(0.0, float('nan')):.3g} rad/s noise-free, {pct}; the true mode is 1.00 "
+        "rad/unit: "
+        "the known denominator's second difference multiplies the noise's variance by 6 and "
+        "the mode's power by (omega T)^2 = .0025), so the output-error validation refuses "
+        "them and the loop stays on its initial compensator. The rigid-body design at the "
+        "[design] weight rho_C = 100 is unstable on the true plant (the flexible mode "
+        f"destabilized), and those runs drifted out{drift}. The scenario therefore starts on a "
+        "low-authority design ([compensator] rho_regulator = 1), whose loop grows slowly "
+        "enough to hold until a mode is identified, and switches the probation's |u| test off "
+        "(it compares the first design's control with the low-authority start's); the designs "
+        "it installs keep [design]'s weights. Tried and not kept: a longer identification "
+        "before the first install (the bias grows with time); an output-error refit of the "
+        "refused mode (it finds 1.00 rad/s, but its design is undone by the probation); a "
+        "looser validation (0.95: it installs worse modes in spacecraft-model-building at "
+        "0.4 %); a second-order Butterworth low-pass at 3 rad/s on the identifier's y and u "
+        "(the same filter on both leaves the model unchanged; offline, noise-free and at each "
+        f"noise level in turn: {lowpass} rad/s): it removes most of the bias, but with the "
+        "regressors' power it also slows the adaptation, and a prototype in the loop, with "
+        "step sizes raised to compensate, did not bring the noise-free run back to its "
+        "sigma_c)")
+
+
+#: ``research/noise_sweep.py --initial``: the first IMLMS stage of spacecraft-mimo offline,
+#: noise fraction -> (identified frequency rad/s, raw data; with the 3 rad/s low-pass).
+#: ``research/noise_sweep.py --initial``: spacecraft-mimo's stage step sizes at its shipped
+#: start, factors (a1, a2) on the stage-1 / stage-2 mu_alpha of the rho_C = 100 calibration
+#: (3.0, 7.0) -> (frequencies of the modes installed, rad/unit; noise-free sigma_c per output
+#: over 100-150).
+# STEPS:begin
+STEPS: dict = {
+    (1.0, 1.0): ([0.906, 2.721], 0.1969),
+    (5.0, 0.5): ([0.929, 2.52], 0.1942),
+    (10.0, 0.5): ([0.956, 2.52], 0.1954),
+    (20.0, 0.5): ([1.008, 2.519], 0.1993),
+    (24.0, 0.5): ([1.028, 2.519], 0.2016),
+    (26.0, 0.5): ([1.038, 2.519], 0.2029),
+    (26.0, 0.7): ([1.038, 2.602], 0.2037),
+    (26.0, 1.0): ([1.038, 2.72], 0.2061),
+    (28.0, 0.5): ([1.047, 2.519], 0.2044),
+    (40.0, 0.5): ([1.102, 2.519], 0.2176),
+}
+# STEPS:end
+
+# BIAS:begin
+BIAS: dict = {
+    0.0: (1.038, 0.941),
+    0.0004: (9.886, 0.941),
+    0.004: (45.268, 0.973),
+    0.04: (41.743, 2.574),
+}
+# BIAS:end
+
+#: ``research/noise_sweep.py --initial``: spacecraft-mimo with [compensator] rho_regulator =
+#: rho and [supervisor] fallback_u_ratio = fu: (rho, fu) -> (the initial loop's spectral
+#: radius with the true plant, noise-free sigma_c per output over 100-150, modes installed
+#: and fallbacks noise-free, noise cells diverged of 15).
+# INITIAL:begin
+INITIAL: dict = {
+    (0.01, 3.0): (0.999873, 0.3934, 2, 2, 0),
+    (0.01, 1000000000.0): (0.999873, 0.1969, 1, 0, 0),
+    (0.1, 3.0): (1.000032, 0.2848, 2, 2, 0),
+    (0.1, 1000000000.0): (1.000032, 0.433, 1, 0, 0),
+    (0.5, 3.0): (1.000198, 0.2401, 2, 2, 0),
+    (0.5, 1000000000.0): (1.000198, 0.5554, 1, 0, 0),
+    (0.7, 3.0): (1.000224, 0.2347, 2, 2, 0),
+    (0.7, 1000000000.0): (1.000224, 0.195, 2, 0, 0),
+    (1.0, 3.0): (1.000241, 0.2305, 2, 2, 0),
+    (1.0, 1000000000.0): (1.000241, 0.1969, 2, 0, 0),
+    (1.5, 3.0): (1.000246, 0.2271, 2, 2, 0),
+    (1.5, 1000000000.0): (1.000246, 0.1994, 2, 0, 0),
+    (2.0, 3.0): (1.00024, 0.2254, 2, 2, 0),
+    (2.0, 1000000000.0): (1.00024, 0.2018, 2, 0, 0),
+    (3.0, 3.0): (1.000219, 0.2243, 2, 2, 0),
+    (3.0, 1000000000.0): (1.000219, 0.2073, 2, 0, 0),
+    (10.0, 3.0): (1.000815, 0.3418, 1, 1, 0),
+    (10.0, 1000000000.0): (1.000815, 0.263, 2, 0, 0),
+    (30.0, 3.0): (1.00156, 0.3772, 2, 0, 0),
+    (30.0, 1000000000.0): (1.00156, 0.3772, 2, 0, 0),
+    (100.0, 3.0): (1.002076, 0.1889, 2, 0, 11),
+    (100.0, 1000000000.0): (1.002076, 0.1889, 2, 0, 11),
+}
+# INITIAL:end
 
 #: The cells whose record diverged, with the kind of the verdict's reason
 #: (:func:`verdict_kind`; research/noise_sweep.py pins it).
 # NOISE_DIVERGED:begin
 NOISE_DIVERGED: dict = {
-    ('spacecraft-mimo', 0.0004, 1): 'max |y|',
-    ('spacecraft-mimo', 0.0004, 2): 'max |y|',
-    ('spacecraft-mimo', 0.0004, 3): 'max |y|',
-    ('spacecraft-mimo', 0.0004, 4): 'max |y|',
-    ('spacecraft-mimo', 0.0004, 5): 'max |y|',
-    ('spacecraft-mimo', 0.004, 1): 'max |y|',
-    ('spacecraft-mimo', 0.004, 3): 'max |y|',
-    ('spacecraft-mimo', 0.004, 4): 'max |y|',
-    ('spacecraft-mimo', 0.004, 5): 'max |y|',
-    ('spacecraft-mimo', 0.04, 4): 'max |y|',
-    ('spacecraft-mimo', 0.04, 5): 'max |y|',
 }
 # NOISE_DIVERGED:end
 
@@ -256,21 +323,21 @@ NOISE_SIGMA_C = {
     ('spacecraft-model-building', 0.04, 3): 0.18004275631182973,
     ('spacecraft-model-building', 0.04, 4): 0.17939900853836158,
     ('spacecraft-model-building', 0.04, 5): 0.18066955596711862,
-    ('spacecraft-mimo', 0.0004, 1): 1.4287085026837405,
-    ('spacecraft-mimo', 0.0004, 2): 1.424885368269497,
-    ('spacecraft-mimo', 0.0004, 3): 1.427760477430763,
-    ('spacecraft-mimo', 0.0004, 4): 1.4301132992137122,
-    ('spacecraft-mimo', 0.0004, 5): 1.4300722799965895,
-    ('spacecraft-mimo', 0.004, 1): 1.420380513591905,
-    ('spacecraft-mimo', 0.004, 2): 1.3825579838527589,
-    ('spacecraft-mimo', 0.004, 3): 1.4110264169244733,
-    ('spacecraft-mimo', 0.004, 4): 1.4348214134523982,
-    ('spacecraft-mimo', 0.004, 5): 1.434122004919642,
-    ('spacecraft-mimo', 0.04, 1): 1.3399872979972474,
-    ('spacecraft-mimo', 0.04, 2): 1.0216037278274668,
-    ('spacecraft-mimo', 0.04, 3): 1.2610284421855793,
-    ('spacecraft-mimo', 0.04, 4): 1.5215085848086014,
-    ('spacecraft-mimo', 0.04, 5): 1.4871412043983157,
+    ('spacecraft-mimo', 0.0004, 1): 0.32181366449259446,
+    ('spacecraft-mimo', 0.0004, 2): 0.32181687342141674,
+    ('spacecraft-mimo', 0.0004, 3): 0.3218222986705976,
+    ('spacecraft-mimo', 0.0004, 4): 0.3218051844315944,
+    ('spacecraft-mimo', 0.0004, 5): 0.3218359010034222,
+    ('spacecraft-mimo', 0.004, 1): 0.32178461692980814,
+    ('spacecraft-mimo', 0.004, 2): 0.3218339158063774,
+    ('spacecraft-mimo', 0.004, 3): 0.3218709746801022,
+    ('spacecraft-mimo', 0.004, 4): 0.3217100494879017,
+    ('spacecraft-mimo', 0.004, 5): 0.32201613296259274,
+    ('spacecraft-mimo', 0.04, 1): 0.32277480512896795,
+    ('spacecraft-mimo', 0.04, 2): 0.32497457440301225,
+    ('spacecraft-mimo', 0.04, 3): 0.32363655344387454,
+    ('spacecraft-mimo', 0.04, 4): 0.32305307504917646,
+    ('spacecraft-mimo', 0.04, 5): 0.32598554538615165,
     ('spacecraft-lms-2', 0.0004, 1): 0.17975436648048262,
     ('spacecraft-lms-2', 0.0004, 2): 0.17956839503022268,
     ('spacecraft-lms-2', 0.0004, 3): 0.17927545010102539,
@@ -338,53 +405,57 @@ NOISE_SIGMA_C = {
 #: reproductions changed of 8, rejections by test and fallbacks over the sweep), measured by
 #: ``python research/noise_sweep.py --ablation``.
 # ABLATION:begin
-ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 11,
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
+ABLATION = [('defaults (every check)', 'the install checks and the probation as shipped', 0,
+             {0.0004: 0, 0.004: 0, 0.04: 0}, 0,
              {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
             ('thesis only (section V-E)', 'pole/zero and convergence tests as the scenario sets them',  # noqa: E501
-             41, {0.0004: 5, 0.004: 9, 0.04: 27}, 0, {}),
+             48, {0.0004: 10, 0.004: 9, 0.04: 29}, 0, {}),
             ('thesis only + pole/zero reject + convergence', "the thesis's own tools, all switched on",  # noqa: E501
-             21, {0.0004: 5, 0.004: 4, 0.04: 12}, 6, {}),
-            ('without validation', 'output-error validation off', 13, {0.0004: 0, 0.004: 5, 0.04: 8},  # noqa: E501
-             0, {'fallback': 69, 'rejected by current': 8, 'rejected by pole/zero check': 5}),
-            ('looser validation (0.95)', "new model's output error below 0.95 x the current's", 6,
-             {0.0004: 0, 0.004: 4, 0.04: 2}, 0,
-             {'fallback': 12, 'rejected by current': 8, 'rejected by validation': 100}),
-            ('without current-model test', 'current-model loop test off', 11,
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 0, {'fallback': 10, 'rejected by validation': 115}),
-            ('without data test', 'identifier-data test off', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,
+             14, {0.0004: 4, 0.004: 0, 0.04: 10}, 6, {}),
+            ('without validation', 'output-error validation off', 16, {0.0004: 5, 0.004: 3, 0.04: 8},  # noqa: E501
+             0, {'fallback': 77, 'rejected by current': 8, 'rejected by pole/zero check': 6}),
+            ('looser validation (0.95)', "new model's output error below 0.95 x the current's", 0,
+             {0.0004: 0, 0.004: 0, 0.04: 0}, 0,
+             {'fallback': 12, 'rejected by current': 8, 'rejected by validation': 105}),
+            ('without current-model test', 'current-model loop test off', 0,
+             {0.0004: 0, 0.004: 0, 0.04: 0}, 0, {'fallback': 10, 'rejected by validation': 115}),
+            ('without data test', 'identifier-data test off', 0, {0.0004: 0, 0.004: 0, 0.04: 0}, 0,
              {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
-            ('without stability margin', 'margin 0 (plain < 1)', 11, {0.0004: 5, 0.004: 4, 0.04: 2}, 0,  # noqa: E501
+            ('without stability margin', 'margin 0 (plain < 1)', 0, {0.0004: 0, 0.004: 0, 0.04: 0}, 0,  # noqa: E501
              {'fallback': 2, 'rejected by current': 8, 'rejected by validation': 115}),
-            ('without probation (no fallback)', 'no fallback after installs', 13,
-             {0.0004: 5, 0.004: 4, 0.04: 4}, 0,
+            ('without probation (no fallback)', 'no fallback after installs', 2,
+             {0.0004: 0, 0.004: 0, 0.04: 2}, 0,
              {'rejected by current': 8, 'rejected by validation': 115}),
-            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 11,  # noqa: E501
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 2,
+            ('+ identified-model test (reject)', 'loop with the identified model must be stable', 0,
+             {0.0004: 0, 0.004: 0, 0.04: 0}, 2,
              {'fallback': 2,
               'rejected by current': 13,
-              'rejected by identified': 55,
+              'rejected by identified': 57,
               'rejected by validation': 110}),
-            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 11,
-             {0.0004: 5, 0.004: 4, 0.04: 2}, 3,
+            ('+ gain margin 2.5', 'input gain x [0.4, 2.5] must stay stable', 0,
+             {0.0004: 0, 0.004: 0, 0.04: 0}, 4,
              {'fallback': 2,
               'rejected by current': 8,
-              'rejected by gain margin': 101,
+              'rejected by gain margin': 107,
               'rejected by validation': 115})]
 # ABLATION:end
 
 
-def noise_data(name: str, fraction: float, supervisor=None) -> dict:
+def noise_data(name: str, fraction: float, supervisor=None, overrides=None) -> dict:
     """The scenario's data with white sensor noise ``fraction * y_amp`` (its own sensor errors
-    kept), and optional ``[supervisor]`` overrides (the ablation)."""
+    kept; none at fraction 0), optional ``[supervisor]`` overrides (the ablation) and other
+    tables' overrides ``{table: {key: value}}``."""
     d = copy.deepcopy(load_scenario(name).data)
-    d["sensor"] = {**d.get("sensor", {}), "noise_std": fraction * d["command"]["y_amp"]}
+    if fraction:
+        d["sensor"] = {**d.get("sensor", {}), "noise_std": fraction * d["command"]["y_amp"]}
     if supervisor:
         d["supervisor"].update(supervisor)
+    for table, keys in (overrides or {}).items():
+        d.setdefault(table, {}).update(keys)
     return d
 
 
-def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
+def noise_run(name: str, fraction: float, seed: int, supervisor=None, overrides=None) -> dict:
     """One cell of the noise sweep: the whole scenario with sensor noise, protective rules as
     the scenario sets them (off in the reproductions). Returns sigma_c (the scenario's own
     normalization, whole run), max |y|, the summary's verdict (``diverged``: the reason of
@@ -393,7 +464,7 @@ def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
     supervisor's actions."""
     import warnings
 
-    d = noise_data(name, fraction, supervisor)
+    d = noise_data(name, fraction, supervisor, overrides)
     sc = validate(d, f"{name}+noise {fraction:g}")
     sim = build_simulation(sc, seed)
     with warnings.catch_warnings():
@@ -416,6 +487,11 @@ def noise_run(name: str, fraction: float, seed: int, supervisor=None) -> dict:
             "closed_loop_stable": bool(metrics["closed_loop_stable"]),
             "diverged": metrics["divergence"], "recomputed": recomputed,
             "events": counts, "u": rec.u.copy(),
+            "windows": {k: float(v) for k, v in metrics.items()
+                        if k.startswith("sigma_c_") and k.endswith("s")},
+            "mode_frequencies": [max(abs(np.angle(complex(*z))) for z in e["identified_poles"])
+                                 / ctl.dt for e in ctl.events
+                                 if e["kind"] == "add-mode" and e.get("identified_poles")],
             "event_times": [(e["kind"], float(e["t"])) for e in ctl.events]}
 
 
@@ -452,6 +528,39 @@ def markdown() -> str:
         lines.append(f"| {name} | " + " | ".join(OUTCOMES[(s, name)] for s in SCENARIOS) + " |")
     lines += noise_markdown()
     return "\n".join(lines) + "\n"
+
+
+def ablation_summary() -> str:
+    """The ablation's reading, its numbers taken from :data:`ABLATION`."""
+    rows = {label: (n, per, changed, acts) for label, _, n, per, changed, acts in ABLATION}
+
+    def div(label):
+        return rows[label][0] if label in rows else None
+
+    base = div("defaults (every check)")
+    parts = [f"With every check as shipped {base} cells diverge; the thesis's supervisor alone "
+             f"(section V-E): {div('thesis only (section V-E)')}; with its own pole/zero and "
+             "convergence tools switched on: "
+             f"{div('thesis only + pole/zero reject + convergence')}."]
+    for label, what in (("without validation", "the output-error validation"),
+                        ("without probation (no fallback)", "the probation"),
+                        ("without current-model test", "the current-model test"),
+                        ("without data test", "the identifier-data test"),
+                        ("without stability margin", "the stability margin")):
+        if label in rows:
+            n, _, changed, _ = rows[label]
+            parts.append(f"Without {what}: {n} (noise-free reproductions changed: {changed}).")
+    for label in ("looser validation (0.95)", "+ identified-model test (reject)",
+                  "+ gain margin 2.5"):
+        if label in rows:
+            n, _, changed, _ = rows[label]
+            parts.append(f"{label[0].upper() + label[1:]}: {n} (noise-free reproductions "
+                         f"changed: {changed}).")
+    parts.append("The validation refuses the equation-error identifiers' noise-biased modes "
+                 "(eqs 2.38/2.69), which would otherwise be installed; the optional "
+                 "identified-model and gain-margin tests are off by default because they "
+                 "alter noise-free reproductions.")
+    return " ".join(parts)
 
 
 def noise_markdown() -> list:
@@ -493,6 +602,30 @@ def noise_markdown() -> list:
                 lines.append(f"- `{name}`, {len(cells)} cells ("
                              + ", ".join(sorted({k for _, _, k in cells}))
                              + f"): {why}.")
+    lines += ["", "### What holds spacecraft-mimo", "", mimo_start() + "."]
+    if INITIAL:
+        lines += ["", "The search (`python research/noise_sweep.py --initial`): the initial "
+                  "design's weight rho_C and the probation's |u| ratio (1e9: off), the initial "
+                  "loop's spectral radius per sample with the true plant, the noise-free run "
+                  "(sigma_c per output over 100-150, the reproduction's number; modes "
+                  "installed; fallbacks) and the noise cells of this scenario that diverge.",
+                  "", "| rho_C (initial) | fallback_u_ratio | radius | noise-free sigma_c "
+                  "100-150 | installed | fallbacks | diverged of 15 |",
+                  "|---|---|---|---|---|---|---|"]
+        for (rho, fu), (rad, sig, adds, fbs, div) in INITIAL.items():
+            lines.append(f"| {rho:g} | {fu:g} | {rad:.6f} | {sig:.3f} | {adds} | {fbs} | "
+                         f"{div} |")
+    if STEPS:
+        lines += ["", "At the chosen start (rho_C = 1, the |u| test off) the first stage's "
+                  "frequency drifts more slowly from its prior; the stage step sizes mu_alpha "
+                  "of the rho_C = 100 calibration (3.0 and 7.0) were searched again, factors "
+                  "on each (mu_beta as shipped): the shipped 26 and .5 put the modes where the "
+                  "thesis's are (1.04, 2.52 rad/unit).", "",
+                  "| stage-1 factor | stage-2 factor | modes installed (rad/unit) | noise-free "
+                  "sigma_c 100-150 |", "|---|---|---|---|"]
+        for (a1, a2), (freqs, sig) in STEPS.items():
+            lines.append(f"| {a1:g} | {a2:g} | {', '.join(f'{w:.3f}' for w in freqs)} | "
+                         f"{sig:.3f} |")
     if ABLATION:
         lines += ["", "### Which check does the work", "",
                   "The sweep again with one setting changed at a time (`python "
@@ -510,20 +643,7 @@ def noise_markdown() -> list:
                 acts.items())) or "—"
             lines.append(f"| {label} | {what} | {n} | " + " | ".join(
                 str(per[f]) for f in NOISE_FRACTIONS) + f" | {changed} | {a} |")
-        lines += ["", "The output-error validation does the work: without it 13 cells diverge "
-                  "instead of 11 (the thesis's supervisor alone: 41), because the "
-                  "equation-error identifiers of eqs 2.38/2.69 are biased by the noise and "
-                  "their modes would otherwise be installed: 13 cells at 0.4 % and 4 % instead "
-                  "of 6. At 0.04 % it costs the 5 spacecraft-mimo cells, whose biased modes, "
-                  "installed, hold that loop; with 0.95 instead of 0.8 those 5 hold and no "
-                  "other scenario diverges, at the price of larger excursions in "
-                  "spacecraft-model-building at 0.4 % (the exception above), so 0.8 is kept. "
-                  "The probation saves 2 cells at 4 % (13 diverge without it) and falls back 69 "
-                  "times when the validation is off, catching part of what it lets through. "
-                  "The current-model test, the data test and the stability margin change no "
-                  "cell of this sweep; the identified-model and gain-margin tests, when made "
-                  "to reject, change no cell and alter noise-free reproductions, so they are "
-                  "off (recorded only)."]
+        lines += ["", ablation_summary()]
     return lines
 
 

@@ -58,33 +58,60 @@ def _mimo_summary(result):
                    for w in ("0_50s", "50_100s", "100_150s")]
 
 
-def _without_probe():
-    """spacecraft-mimo with its [probe] table removed (the diagnosis of docs/chapter6.md)."""
-    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+def _without_probe(calibration=True):
+    """spacecraft-mimo with its [probe] table removed (the diagnosis of docs/chapter6.md), by
+    default at the calibration's start (:func:`_calibration_start`)."""
+    d = copy.deepcopy(_calibration_start().data if calibration
+                      else load_scenario("spacecraft-mimo").data)
     d.pop("probe")
     return validate(d, "spacecraft-mimo without the probe")
 
 
+def _calibration_start():
+    """spacecraft-mimo as research/calibrate_mimo.py runs it: the initial compensator at
+    [design]'s rho_C = 100, the probation's default |u| test and the stage step sizes
+    mu_alpha = [3, 0, 7, 0] of that calibration (docs/chapter6.md); the shipped scenario starts
+    on a low-authority design instead (docs/faults.md)."""
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d["compensator"].pop("rho_regulator")
+    d["supervisor"].pop("fallback_u_ratio")
+    d["identifier"]["mu_alpha"] = [3.0, 0.0, 7.0, 0.0]
+    return validate(d, "spacecraft-mimo at the calibration's start")
+
+
 def test_vi_b_mimo_imlms_built_pinned(runs):
-    """Section VI-B MIMO (thesis: exact .038 < IMLMS-built .051, both below SISO): with the
-    known probe input (doublets of .07, 1 s, every 20 s, inputs in turn, 0-95 s) exact <
-    IMLMS holds; "below the SISO values" is not reached. Compared as Table 6.1's IMLMS-3
-    column (research/calibrate_mimo.py item 6, docs/chapter6.md): per-output sigma_c over
-    100-150 .189 (without the probe .265) against SISO IMLMS-3 .151 and exact-3 .147; modes
-    1.036 and 2.535 rad/unit (thesis 1.04, 2.52)."""
+    """Section VI-B MIMO (thesis: exact .038 < IMLMS-built .051, both below SISO), as shipped
+    (the low-authority start and its stage step sizes, docs/faults.md): the modes land within
+    2 % of the thesis's 1.04 and 2.52 rad/unit, exact < IMLMS holds, "below the SISO values"
+    is not reached: per-output sigma_c over 100-150 .203 (research/noise_sweep.py --initial)
+    against SISO IMLMS-3 .151. At this start the probe adds little (within .01)."""
     res = run_scenario(load_scenario("spacecraft-mimo"))
     imlms = res.metrics
     exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     freqs, s = _mimo_summary(res)
     assert imlms["closed_loop_stable"]
     assert exact["sigma_c_per_output"] < s[2]
-    assert freqs == pytest.approx([1.036, 2.535], abs=0.005)  # thesis 1.04, 2.52
-    assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05
-    assert s[2] == pytest.approx(0.189, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert abs(freqs[0] / 1.04 - 1) < 0.02 and abs(freqs[1] / 2.52 - 1) < 0.02  # thesis
+    assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05  # exact 1, 2.52
+    assert s[2] == pytest.approx(0.203, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
     siso_imlms3 = run_scenario(load_scenario("spacecraft-model-building")).metrics[
         "sigma_c_100_150s"]
     assert s[2] > siso_imlms3 > runs[3].metrics["sigma_c_per_output"]  # not below SISO IMLMS-3
-    assert imlms["sigma_c_per_output"] == pytest.approx(0.185, abs=0.005)  # whole run 0-150
+    plain = _mimo_summary(run_scenario(_without_probe(calibration=False)))
+    assert abs(plain[1][2] - s[2]) < 0.01
+
+
+def test_vi_b_mimo_calibration_start_pinned():
+    """The calibration of docs/chapter6.md (research/calibrate_mimo.py item 6), at its own
+    start (rho_C = 100 rigid-body compensator): modes 1.036 and 2.535 rad/unit (thesis 1.04,
+    2.52), per-output sigma_c over 100-150 .189 with the probe and .265 without it, whole run
+    .185."""
+    res = run_scenario(_calibration_start())
+    freqs, s = _mimo_summary(res)
+    assert res.metrics["closed_loop_stable"]
+    assert freqs == pytest.approx([1.036, 2.535], abs=0.005)
+    assert s[2] == pytest.approx(0.189, abs=0.005)
+    assert res.metrics["sigma_c_per_output"] == pytest.approx(0.185, abs=0.005)
     plain = _mimo_summary(run_scenario(_without_probe()))
     assert plain[0] == pytest.approx([1.036, 2.533], abs=0.005)
     assert plain[1][2] == pytest.approx(0.265, abs=0.01)  # the probe's gain: .265 -> .189
@@ -116,7 +143,7 @@ def test_vi_b_mimo_probe_breaks_input_but_not_model_collinearity():
     research/calibrate_mimo.py item 6)."""
     from equivsys.scenarios.build import build_simulation, initial_model
 
-    sc = load_scenario("spacecraft-mimo")
+    sc = _calibration_start()
     v = np.asarray(plant_modes(sc)[0]["b"], float)
     v /= np.linalg.norm(v)
     w = np.array([v[1], -v[0]])

@@ -135,3 +135,59 @@ def test_builders_are_one_per_object():
                  "build_supervisor", "build_controller", "build_simulation", "build_input"):
         assert name in build.__all__ and callable(getattr(build, name))
     assert isinstance(SCHEMA["identifier"].keys["mu"], Key)
+
+
+def test_the_initial_compensator_may_take_its_own_weights():
+    """[compensator] rho_regulator designs the initial compensator only (spacecraft-mimo's
+    low-authority start, docs/faults.md); the controller's later designs keep [design]'s
+    weight, and without the key the initial design uses [design]'s too."""
+    from equivsys.design.synthesis import design_compensator
+    from equivsys.scenarios._build_plant import build_compensator, design_model
+
+    sc = load_scenario("spacecraft-mimo")
+    assert sc.data["compensator"]["rho_regulator"] != sc.data["design"]["rho_regulator"]
+    model = design_model(sc)
+    d = sc.data["design"]
+    low = design_compensator(model.A, model.B, model.H, d["rho_filter"],
+                             sc.data["compensator"]["rho_regulator"], setpoint=d["setpoint"])
+    comp = build_compensator(sc)
+    np.testing.assert_array_equal(comp.C, low.C)
+    assert build.build_controller(sc).rho == d["rho_regulator"]
+    data = dict(sc.data, compensator={k: v for k, v in sc.data["compensator"].items()
+                                      if k != "rho_regulator"})
+    full = build_compensator(validate(data, "no override"))
+    ref = design_compensator(model.A, model.B, model.H, d["rho_filter"], d["rho_regulator"],
+                             setpoint=d["setpoint"])
+    np.testing.assert_array_equal(full.C, ref.C)
+    assert not np.allclose(full.C, comp.C)
+
+
+def test_the_spacecraft_mimo_start_is_slower_to_drift_than_the_rho_c_100_design():
+    """The reason for the low-authority start (docs/faults.md): the rigid-body design at
+    rho_C = 100 destabilizes the true plant's flexible mode faster (spectral radius of the
+    loop with the true discretized plant, eqs 6.6/6.7) than the shipped start does."""
+    from scipy.signal import cont2discrete
+
+    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+    from equivsys.scenarios._build_plant import (
+        build_compensator,
+        continuous_plant,
+        sample_period,
+    )
+
+    sc = load_scenario("spacecraft-mimo")
+    P = continuous_plant(sc)
+    A, B, H = (np.asarray(v) for v in (P.A, P.B, P.H))
+    Ad, Bd, Hd, _, _ = cont2discrete((A, B, H, np.zeros((H.shape[0], B.shape[1]))),
+                                     sample_period(sc))
+
+    def radius(scenario):
+        c = build_compensator(scenario)
+        return spectral_radius(closed_loop_matrix(c.Phi, c.Gamma, c.H, c.K, c.C,
+                                                  Phi_plant=Ad, Gamma_plant=Bd, H_plant=Hd))
+
+    data = dict(sc.data, compensator={k: v for k, v in sc.data["compensator"].items()
+                                      if k != "rho_regulator"})
+    shipped, full = radius(sc), radius(validate(data, "rho_C = 100 start"))
+    # growth over the 150 s run: radius ** (150 s x 20 Hz)
+    assert full ** 3000 > 100.0 and shipped ** 3000 < 3.0, (shipped, full)

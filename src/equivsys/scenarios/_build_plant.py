@@ -291,9 +291,11 @@ def build_compensator(scenario: Scenario) -> Compensator:
             return Compensator(model.A, model.B, model.H, comp["K"], comp["C"], comp["F"])
         if "design" not in scenario.data:
             raise ScenarioError(f"{src}: design: required for source = 'design'")
-        return design_compensator(model.A, model.B, model.H,
-                                  option(scenario, "design", "rho_filter"),
-                                  option(scenario, "design", "rho_regulator"),
+        # the initial design may take its own weights ([compensator] rho_filter,
+        # rho_regulator); the controller's later designs use [design]'s
+        rho_f, rho_r = (comp[key] if key in comp else option(scenario, "design", key)
+                        for key in ("rho_filter", "rho_regulator"))
+        return design_compensator(model.A, model.B, model.H, rho_f, rho_r,
                                   Q=option(scenario, "design", "Q"),
                                   Qu=option(scenario, "design", "Qu"),
                                   setpoint=option(scenario, "design", "setpoint"))

@@ -292,6 +292,13 @@ SCHEMA: dict[str, Key | Table] = {
             "C": Key("matrix", doc="published regulator gain (m, n)"),
             "F": Key("matrix", doc="published feedforward gain (m, r)"),
             "model_modes": Key("int-list", doc="1-based modes of a truncated design model"),
+            "rho_filter": Key("float", positive=True,
+                              doc="source = 'design': this compensator's filter weight "
+                                  "(default: [design] rho_filter)"),
+            "rho_regulator": Key("float", positive=True,
+                                 doc="source = 'design': this compensator's regulator weight "
+                                     "(default: [design] rho_regulator; the controller's "
+                                     "later designs keep [design]'s)"),
         },
         doc="fixed compensator of a closed-loop scenario (model: the exact discretized plant, "
             "or the truncated modal model of model_modes)",
