@@ -39,6 +39,7 @@ from equivsys.fit_methods import (
     divergence_bound,
     fit_model,
 )
+from equivsys.identify import InsufficientExcitation
 from equivsys.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from equivsys.models import ArmaModel
 from equivsys.report import validation as figures
@@ -156,7 +157,10 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
     Raises
     ------
     equivsys.datafile.DataFileError, FitError
-        Bad file or settings, with a one-line message.
+        Bad file or settings, with a one-line message (an input that is zero throughout:
+        ``"U: ..."``). An input that does not excite every lag of the model fitted is not an
+        error: its :class:`~equivsys.identify.InsufficientExcitation` warning is one of the
+        result's ``notes``.
 
     Examples
     --------
@@ -208,11 +212,21 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
         selection = None
         try:
             if order == "auto":
-                selection = select_order(Y, U, range(1, int(max_order) + 1), criterion,
-                                         split=split, direct=direct, delay=delay, dt=float(dt))
+                with warnings.catch_warnings():  # the orders tried: only the fit's is noted
+                    warnings.simplefilter("ignore", InsufficientExcitation)
+                    selection = select_order(Y, U, range(1, int(max_order) + 1), criterion,
+                                             split=split, direct=direct, delay=delay,
+                                             dt=float(dt))
                 order = selection.order
-            model = fit_model(method, Y[:ne], U[:ne], int(order), dt=float(dt), mu=mu,
-                              known_model=known, direct=direct, delay=delay)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", InsufficientExcitation)
+                model = fit_model(method, Y[:ne], U[:ne], int(order), dt=float(dt), mu=mu,
+                                  known_model=known, direct=direct, delay=delay)
+            for w in caught:
+                if issubclass(w.category, InsufficientExcitation):
+                    notes.append(str(w.message).splitlines()[0])
+                else:  # not ours to keep: passed on as it came
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         except FitError:
             raise
         except (ValueError, TypeError) as exc:

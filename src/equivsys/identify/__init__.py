@@ -12,6 +12,7 @@ from equivsys.identify.batch import BatchResult, run_batch
 from equivsys.identify.imlms import IMLMS
 from equivsys.identify.lms import LMS
 from equivsys.identify.numerator import (
+    ExcitationError,
     InsufficientExcitation,
     NumeratorFit,
     NumeratorWindow,
@@ -34,4 +35,5 @@ __all__ = [
     "NumeratorWindow",
     "NumeratorFit",
     "InsufficientExcitation",
+    "ExcitationError",
 ]

@@ -19,8 +19,11 @@ noisy outputs): see ``docs/identification.md``, "Your own data".
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+from equivsys.identify.numerator import ExcitationError, InsufficientExcitation
 from equivsys.identify.regressor import as_real_array, positive_int
 from equivsys.models import ArmaModel
 
@@ -75,6 +78,17 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
     ValueError, TypeError
         Bad orders or record shapes, non-finite data, or fewer equations than parameters; the
         message names the argument.
+    ExcitationError
+        The input is zero on every equation's regressors (an all-zero record included): no
+        numerator is determined.
+
+    Warns
+    -----
+    InsufficientExcitation
+        The regression is rank deficient: the input does not excite every lag (a constant
+        input determines only the sum of the numerator matrices) or the order exceeds the
+        system's. The message gives the rank and the condition number of the column-scaled
+        regression; the minimum-norm solution is returned.
 
     Examples
     --------
@@ -108,6 +122,9 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
         lag = delay + i
         blocks.append(U[k0 - lag:N - lag])
     Phi_u = np.hstack(blocks)
+    if not np.any(Phi_u):
+        raise ExcitationError(f"U: the input is zero on all {rows} equations of the record "
+                              "(samples after the first lags); no numerator is identifiable")
     A = np.zeros((r * rows, n_par))
     b = np.empty(r * rows)
     for l in range(r):
@@ -118,7 +135,16 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
         b[sl] = Y[k0:, l]
     scale = np.linalg.norm(A, axis=0)
     scale[scale == 0.0] = 1.0
-    theta = np.linalg.lstsq(A / scale, b, rcond=None)[0] / scale
+    theta, _, rank, sv = np.linalg.lstsq(A / scale, b, rcond=None)
+    theta = theta / scale
+    if rank < n_par:
+        cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
+        warnings.warn(
+            f"U: the regression is rank deficient (rank {rank} of {n_par} parameters, "
+            f"condition number {cond:.3g}): the input does not excite every lag (a constant "
+            "input determines only the sum of the numerator matrices) or the order exceeds "
+            "the system's; the minimum-norm solution is returned",
+            InsufficientExcitation, stacklevel=2)
     numer = theta[n:].reshape(r, q)
     D = numer[:, :m] if direct else None
     B = numer[:, (m if direct else 0):].reshape(r, n_beta, m).transpose(1, 0, 2)

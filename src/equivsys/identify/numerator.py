@@ -26,11 +26,15 @@ from equivsys.identify.regressor import as_real_array, positive_int
 
 __all__ = ["estimate_numerator", "estimate_increment", "NumeratorWindow", "WindowState",
            "window_append", "NumeratorFit",
-           "InsufficientExcitation"]
+           "InsufficientExcitation", "ExcitationError"]
 
 
 class InsufficientExcitation(UserWarning):
     """The numerator regression is rank deficient: the input did not excite every lag."""
+
+
+class ExcitationError(ValueError):
+    """The record determines no numerator: the input never varies (or is zero throughout)."""
 
 
 @dataclass(frozen=True)
@@ -334,11 +338,12 @@ def estimate_increment(Y, U, known_alpha, p: int, n_beta: int | None = None, *,
     --------
     >>> import numpy as np
     >>> k = np.arange(400); y = np.sin(0.3 * k); u = np.zeros(400)
-    >>> a, b = estimate_increment(y, u + np.sign(np.sin(0.05 * k)) * 0, [0.0], 2,
-    ...                           alpha_fixed=[np.nan, -1.0])
-    Traceback (most recent call last):
-    ...
-    ValueError: U: the input never changes; the numerator is not identifiable
+    >>> try:
+    ...     estimate_increment(y, u + np.sign(np.sin(0.05 * k)) * 0, [0.0], 2,
+    ...                        alpha_fixed=[np.nan, -1.0])
+    ... except ExcitationError as exc:
+    ...     print(exc)
+    U: the input never changes; the numerator is not identifiable
     """
     Y = as_real_array(Y, "Y")
     U = as_real_array(U, "U")
@@ -354,7 +359,7 @@ def estimate_increment(Y, U, known_alpha, p: int, n_beta: int | None = None, *,
     if fixed.shape != (p,):
         raise ValueError(f"alpha_fixed: expected shape ({p},), got {fixed.shape}")
     if np.ptp(U, axis=0).max(initial=0.0) == 0.0:
-        raise ValueError("U: the input never changes; the numerator is not identifiable")
+        raise ExcitationError("U: the input never changes; the numerator is not identifiable")
     N, r = Y.shape
     m = U.shape[1]
     W = Y.copy()

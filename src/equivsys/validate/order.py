@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -9,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from equivsys.identify.arx import as_record, fit_arx
+from equivsys.identify.numerator import InsufficientExcitation
 from equivsys.models import ArmaModel  # noqa: F401  (used in the examples)
 from equivsys.validate.simulation import fit_percent, predict, simulate
 
@@ -93,6 +95,12 @@ def select_order(Y: ArrayLike, U: ArrayLike, orders: Iterable[int], criterion: s
     OrderSelection
         The choice and the table of every order.
 
+    Warns
+    -----
+    InsufficientExcitation
+        The fit of the order chosen is rank deficient (that of a larger order tried, which
+        an exact record of a lower order makes so, is not warned about).
+
     Examples
     --------
     >>> import numpy as np
@@ -124,8 +132,15 @@ def select_order(Y: ArrayLike, U: ArrayLike, orders: Iterable[int], criterion: s
     one_l: list[float] = []
     free_l: list[float] = []
     models: dict[int, ArmaModel] = {}
+    deficient: dict[int, list[warnings.WarningMessage]] = {}
     for o in orders:
-        mdl = fit_arx(Y[:Ne], U[:Ne], o, direct=direct, delay=delay, dt=dt)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", InsufficientExcitation)
+            mdl = fit_arx(Y[:Ne], U[:Ne], o, direct=direct, delay=delay, dt=dt)
+        deficient[o] = [w for w in caught if issubclass(w.category, InsufficientExcitation)]
+        for w in caught:
+            if w not in deficient[o]:  # not about the rank: passed on at once
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         models[o] = mdl
         pred = predict(mdl, Y, U)
         with np.errstate(all="ignore"):
@@ -145,4 +160,6 @@ def select_order(Y: ArrayLike, U: ArrayLike, orders: Iterable[int], criterion: s
         score = np.where(np.isfinite(score), score, -np.inf)
         best = np.max(score)
         pick = min(o for o, s in zip(orders, score, strict=True) if s >= best - tolerance)
+    for w in deficient[pick]:  # the chosen fit's warnings only, passed on as they came
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return OrderSelection(pick, criterion, orders, aic, one, free, models, Ne)
