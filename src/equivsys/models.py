@@ -33,6 +33,7 @@ scipy behind the ``to_control``/``from_control``/``to_scipy`` methods live in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -86,6 +87,62 @@ def _finite_array(value, name: str, ndim: int | None = None, dtype=float) -> np.
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: entries must be finite")
     return arr
+
+
+#: The nested lists of a model file (:meth:`ArmaModel.to_dict`): entry to its axes.
+_FILE_LAYOUT = {"alpha": ("n",), "beta": ("n_beta", "r", "m"), "direct": ("r", "m")}
+
+
+def _json_type(v: object) -> str:
+    """What a JSON value is, for a message (``a string ('0.5')``, ``null``)."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return f"a boolean ({str(v).lower()})"
+    if isinstance(v, str):
+        return f"a string ({v[:20]!r})"
+    if isinstance(v, int | float):
+        return "a number"
+    if isinstance(v, list | tuple):
+        return "a list"
+    if isinstance(v, dict):
+        return "a table"
+    return type(v).__name__
+
+
+def _as_float(v: int | float) -> float:
+    """``float(v)``; an integer beyond the doubles is inf."""
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
+def _nested_numbers(value: object, name: str, axes: tuple[str, ...]) -> np.ndarray:
+    """``value`` as a float array of ``len(axes)`` dimensions: exactly that many levels of
+    lists, finite JSON numbers at the bottom, rectangular; else one ValueError naming the entry
+    by its index and the type expected."""
+    depth = len(axes)
+    want = f"{depth} levels of lists of numbers ({' x '.join(axes)})" if depth > 1 else \
+        f"a list of numbers ({axes[0]})"
+    stack: list[tuple[object, str, int]] = [(value, "", 0)]
+    while stack:
+        v, where, level = stack.pop()
+        if level == depth:
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ValueError(f"{name}{where}: expected a number, got {_json_type(v)}")
+            x = _as_float(v)
+            if not math.isfinite(x):
+                raise ValueError(f"{name}{where}: expected a finite number, got {x}")
+            continue
+        if not isinstance(v, list | tuple):
+            raise ValueError(f"{name}{where}: expected {want}, got {_json_type(v)}")
+        stack.extend((x, f"{where}[{i}]", level + 1) for i, x in reversed(list(enumerate(v))))
+    try:
+        return np.array(value, dtype=float)
+    except ValueError:
+        raise ValueError(f"{name}: expected {want} of equal lengths, got lists of different "
+                         "lengths") from None
 
 
 class ArmaModel:
@@ -415,7 +472,12 @@ class ArmaModel:
         Raises
         ------
         ValueError
-            A missing or malformed entry; the message names it (``model.beta: ...``).
+            A missing or malformed entry; the message names it and the type expected, down
+            to the index of a coefficient (``model.beta[0][1][0]: expected a number, got a
+            string``). ``alpha`` is a list of n numbers, ``beta`` three levels of lists
+            (n_beta x r x m), ``direct`` two (r x m) or null, ``dt`` a positive number or
+            null, ``delay`` and ``version`` integers: a string, a boolean, NaN, an infinity or
+            a list of the wrong depth is refused.
 
         Examples
         --------
@@ -428,27 +490,23 @@ class ArmaModel:
         if d.get("format") != "equivsys-arma":
             raise ValueError(f"model.format: expected 'equivsys-arma', got {d.get('format')!r}")
         version = d.get("version")
-        if version != 1:
-            raise ValueError(f"model.version: expected 1, got {version!r}")
+        if isinstance(version, bool) or not isinstance(version, int) or version != 1:
+            raise ValueError(f"model.version: expected the integer 1, got {version!r}")
         for key in ("alpha", "beta"):
             if key not in d:
                 raise ValueError(f"model.{key}: missing")
         kw = {}
-        for key in ("alpha", "beta", "direct"):
+        for key, layout in _FILE_LAYOUT.items():
             value = d.get(key)
-            if value is None:
+            if value is None and key == "direct":
                 continue
-            if isinstance(value, str | bytes | bool) or not isinstance(value, list | tuple):
-                raise ValueError(f"model.{key}: expected a (nested) list of numbers, got "
-                                 f"{type(value).__name__}")
-            try:
-                kw[key] = np.array(value, dtype=float)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"model.{key}: expected a rectangular nested list of numbers "
-                                 f"({exc})") from None
+            kw[key] = _nested_numbers(value, f"model.{key}", layout)
         dt = d.get("dt")
         if dt is not None and (isinstance(dt, bool) or not isinstance(dt, int | float)):
-            raise ValueError(f"model.dt: expected a number or null, got {dt!r}")
+            raise ValueError(f"model.dt: expected a number or null, got {_json_type(dt)}")
+        if dt is not None and not math.isfinite(_as_float(dt)):
+            raise ValueError(f"model.dt: expected a positive sample period, got "
+                             f"{_as_float(dt)}")
         delay = d.get("delay", 1)
         if isinstance(delay, bool) or not isinstance(delay, int):
             raise ValueError(f"model.delay: expected an integer, got {delay!r}")
