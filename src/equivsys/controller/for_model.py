@@ -438,6 +438,7 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     cfg.update(supervisor or {})
     try:
         sup = SupervisorConfig.from_dict(cfg)
+        sup.decision_ticks(dt)  # a whole number of samples (>= 1)
     except (TypeError, ValueError) as exc:
         raise named_error(exc, "supervisor") from exc
     return ForModelPlan(design_model, comp, ident, sup, weights, dt, y_amp, update, imlms,

@@ -261,9 +261,11 @@ def build_supervisor(scenario: Scenario) -> SupervisorConfig:
         raise ScenarioError(f"{scenario.source}: supervisor: required for an adaptive "
                             "controller")
     try:
-        return SupervisorConfig.from_dict(scenario.data["supervisor"])
+        cfg = SupervisorConfig.from_dict(scenario.data["supervisor"])
+        cfg.decision_ticks(sample_period(scenario))  # a whole number of samples (>= 1)
     except (TypeError, ValueError) as exc:
         raise ScenarioError(f"{scenario.source}: {exc}") from exc
+    return cfg
 
 
 def build_controller(scenario: Scenario | dict) -> AdaptiveController:

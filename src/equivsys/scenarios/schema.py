@@ -400,7 +400,10 @@ SCHEMA: dict[str, Key | Table] = {
                          required_unless="model",
                          doc="figure V-3, figure V-4, or no adaptation (with a [model]: "
                              "derived)"),
-            "decision_interval_s": Key("float", nonneg=True, doc="time between decisions"),
+            "decision_interval_s": Key("float", nonneg=True,
+                                       doc="time between decisions, s, rounded to whole "
+                                           "samples: at least one sample period (0: every "
+                                           "sample)"),
             "wait_s": Key("float", nonneg=True, doc="T_wait after a failure or the start"),
             "rewait_s": Key("float", doc="wait after later changes (negative: wait_s)"),
             "sigma_c_goal": Key("float", nonneg=True, doc="command-following goal"),

@@ -30,6 +30,7 @@ Figure V-4 (model building, one mode at a time)::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numba as nb
@@ -63,7 +64,8 @@ class SupervisorConfig:
     logic : {"restructure", "model-building", "none"}
         Figure V-3, figure V-4, or no adaptation.
     decision_interval_s : float
-        Time between decisions (0: every sample).
+        Time between decisions, s, rounded to whole samples of the controller's period
+        (:meth:`decision_ticks`): at least one sample period, or 0 (every sample).
     wait_s : float
         ``T_wait`` after a failure flag, or from ``start_s`` (VI-A: 50 s).
     rewait_s : float
@@ -230,6 +232,47 @@ class SupervisorConfig:
     def __post_init__(self) -> None:
         _check_robust_fields(self)
 
+    def decision_ticks(self, dt: float) -> int:
+        """Samples between decisions: ``decision_interval_s`` rounded to whole samples.
+
+        Parameters
+        ----------
+        dt : float
+            The controller's sample period, s (> 0).
+
+        Returns
+        -------
+        int
+            Samples between decision instants, >= 1 (``decision_interval_s = 0``: 1, every
+            sample).
+
+        Raises
+        ------
+        ValueError
+            An interval that rounds to no sample (below half a sample period), naming
+            ``supervisor.decision_interval_s``; a bad ``dt``.
+
+        Examples
+        --------
+        >>> SupervisorConfig(decision_interval_s=1.0).decision_ticks(0.05)
+        20
+        >>> SupervisorConfig(decision_interval_s=1e-9).decision_ticks(0.05)
+        Traceback (most recent call last):
+        ...
+        ValueError: supervisor.decision_interval_s: expected at least one sample period (0.05 s; \
+the interval is rounded to whole samples) or 0 (every sample), got 1e-09
+        """
+        if isinstance(dt, bool) or not isinstance(dt, int | float) or not (
+                math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
+        interval = float(self.decision_interval_s)
+        ticks = int(round(interval / dt))
+        if interval > 0 and ticks < 1:
+            raise ValueError(f"supervisor.decision_interval_s: expected at least one sample "
+                             f"period ({dt:g} s; the interval is rounded to whole samples) or "
+                             f"0 (every sample), got {self.decision_interval_s!r}")
+        return max(1, ticks)
+
     @classmethod
     def from_dict(cls, d: dict) -> SupervisorConfig:
         """Build from a scenario's ``[supervisor]`` table (unknown keys are errors).
@@ -338,6 +381,9 @@ def _check_robust_fields(c: SupervisorConfig) -> None:
             raise ValueError(f"supervisor.{name}: expected a number, got nan")
         return v
 
+    if not 0 <= number("decision_interval_s") < float("inf"):
+        raise ValueError(f"supervisor.decision_interval_s: expected a finite time >= 0 (0: "
+                         f"every sample), got {c.decision_interval_s!r}")
     for name in ("validate_ratio", "fallback_loss_ratio", "fallback_y_ratio",
                  "fallback_u_ratio"):
         if not number(name) > 0:
