@@ -17,10 +17,12 @@ line or column (``data.csv: line 12, column 'y': 'abc' is not a number``).
 
 from __future__ import annotations
 
+import array
+import io
 import math
 import os
 import stat
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,6 +156,13 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
         Missing or unreadable file, no header, a missing or duplicated column, a row with the
         wrong number of fields, a value that is not a finite number, no data rows.
 
+    Notes
+    -----
+    The text is read and parsed :data:`CHUNK_CHARS` characters at a time, each value checked
+    and stored as a double as it is read: the memory taken is that of the values parsed (8
+    bytes each) and of one chunk, about twice the file for a record of 3-character fields and
+    less than the file for full-precision ones (``python benchmarks/run.py datafile``).
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -180,16 +189,59 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
     if size > MAX_BYTES:
         raise DataFileError(f"{p}: {size} bytes is too large for a record")
     try:
-        text = p.read_text(encoding="utf-8-sig")
+        with open(p, encoding="utf-8-sig", newline="") as fh:
+            try:
+                return _parse(p, _lines(fh), columns)
+            except DataFileError:
+                while fh.read(CHUNK_CHARS):  # a file that is no text is said so first
+                    pass
+                raise
     except UnicodeDecodeError:
         raise DataFileError(f"{p}: not a text file (UTF-8 expected)") from None
     except OSError as exc:
         raise DataFileError(f"{p}: cannot read ({exc.strerror})") from None
-    lines = [(i, ln.strip()) for i, ln in enumerate(text.splitlines(), start=1)]
-    lines = [(i, ln) for i, ln in lines if ln and not ln.startswith("#")]
-    if not lines:
+
+
+#: Characters read from a record at a time: the text is parsed a chunk at a time, so that
+#: reading takes the parsed values (8 bytes each) and one chunk of memory, not a Python
+#: object per line and per value.
+CHUNK_CHARS = 1 << 20
+
+
+def _lines(fh: io.TextIOBase) -> Iterator[tuple[int, str]]:
+    """``(number, stripped line)`` of the non-blank lines not starting with '#', numbered
+    as ``str.splitlines`` numbers the whole text (every line break it knows)."""
+    pending: list[str] = []  # the end of the text read, not known to be a whole line yet
+    number = 0
+    while True:
+        chunk = fh.read(CHUNK_CHARS)
+        if not chunk:
+            parts = "".join(pending).splitlines()
+        else:
+            parts = chunk.splitlines(keepends=True)
+            if len(parts) < 2:  # no line ends inside the chunk: a long line, or a final
+                pending.append(chunk)  # "\r" that a "\n" may follow
+                continue
+            # the first part completes the pending text (which may hold whole lines that
+            # ended in "\r"); the last may go on in the next chunk; the others are lines
+            parts[:1] = ("".join(pending) + parts[0]).splitlines()
+            pending = [parts.pop()]
+        for ln in parts:
+            number += 1
+            ln = ln.strip()  # also the line break a part keeps (str.isspace characters)
+            if ln and not ln.startswith("#"):
+                yield number, ln
+        if not chunk:
+            return
+
+
+def _parse(p: Path, lines: Iterator[tuple[int, str]],
+           columns: Sequence[str] | None) -> DataTable:
+    """The header and the rows of a record, each value checked as it is read."""
+    first = next(lines, None)
+    if first is None:
         raise DataFileError(f"{p}: empty file (expected a header row of column names)")
-    hline, header = lines[0]
+    hline, header = first
     sep = next((s for s in (",", ";", "\t") if s in header), None)
     names = _split(header, sep)
     seen: set[str] = set()
@@ -204,14 +256,16 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
                             "numbers")
     wanted = list(names) if columns is None else list(
         dict.fromkeys(resolve_column(str(p), c, names) for c in columns))
-    idx = {name: names.index(name) for name in wanted}
-    values: dict[str, list[float]] = {name: [] for name in wanted}
-    for i, ln in lines[1:]:
+    values = {name: array.array("d") for name in wanted}  # 8 bytes a value, no object each
+    parse = [(name, names.index(name), values[name].append) for name in wanted]
+    width = len(names)
+    rows = 0
+    for i, ln in lines:
         fields = _split(ln, sep)
-        if len(fields) != len(names):
-            raise DataFileError(f"{p}: line {i}: expected {len(names)} fields like the header, "
+        if len(fields) != width:
+            raise DataFileError(f"{p}: line {i}: expected {width} fields like the header, "
                                 f"got {len(fields)}")
-        for name, k in idx.items():
+        for name, k, append in parse:
             try:
                 v = float(fields[k])
             except ValueError:
@@ -220,10 +274,12 @@ def read_csv(path: str | os.PathLike, columns: Sequence[str] | None = None) -> D
             if not math.isfinite(v):
                 raise DataFileError(f"{p}: line {i}, column {name!r}: {fields[k]} is not a "
                                     "finite number")
-            values[name].append(v)
-    if len(lines) < 2:
+            append(v)
+        rows += 1
+    if rows == 0:
         raise DataFileError(f"{p}: no data rows after the header")
-    return DataTable(str(p), tuple(names), {n: np.array(v) for n, v in values.items()})
+    return DataTable(str(p), tuple(names),
+                     {n: np.frombuffer(v, dtype=np.float64) for n, v in values.items()})
 
 
 def _is_number(s: str) -> bool:
