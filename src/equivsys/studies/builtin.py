@@ -7,7 +7,9 @@ reports ours beside it (``"reported"``). Setups the thesis omits are documented 
 
 * first-order studies (section III-A-2): alpha(0) = .9, beta(0) = .4; "unit-normalised" means
   ``y_scale = 6``, ``u_scale = 1.5`` with ``normalization = "consistent"``;
-* second-order studies (sections III-A-3, III-C): start at the truth with alpha -5 %, beta +5 %;
+* damping (section III-A-3): start at the truth with alpha -5 %, beta +5 %;
+* unmodelled-mode (section III-C): start at mode 1's coefficients, the values it is judged by
+  (fig III-16's 0-4 % axis needs a start without error in the slow directions);
 * phase-gain (section III-A-4): mu = .05, sampled sums;
 * n-parameters (section III-B): the plant family :data:`~equivsys.studies.cases.N_PARAMETER_PLANTS`.
 """
@@ -550,14 +552,29 @@ PHASE_MARGIN = Study(
 
 
 # -- unmodelled-mode (Fig III-16) -----------------------------------------------------------
+#: Section III-C's setup (mu = .008, 200 s) with the LMS started at mode 1's theoretical discrete
+#: coefficients (``init_error = 0``), the values its accuracy is judged against. The thesis
+#: names no other start, and its fig III-16 (axis 0-4 %, "remarkably well for omega_2 greater
+#: than 2") and "asymptotic total parameter estimation error" need one: at mu = .008, 20 Hz the
+#: two slowest directions of the regressors have time constants of about 800 s and 1.5e5 s,
+#: so any start error there survives the 200 s run (a -5 % / +5 % start leaves e_p = 8.47 %
+#: for every omega_2, above the whole axis; docs/studies.md, Conventions tried).
+UNMODELLED_BASE = {**MODAL, "mu": 0.008, "init_error": 0.0}
+
 def _check_unmod_far(rows):
+    """Fig III-16 beyond omega_2 = 2: every h' curve within the figure's 0-4 % axis and
+    falling (never rising) as omega_2 grows."""
     parts, holds = [], True
     for hb in sorted({r["hb2"] for r in rows}):
-        es = [e for w, e in _curve(rows, "omega2", "ep_den", hb2=hb) if w > 2.0]
-        if es:
-            parts.append(f"h'={_fmt(hb)}: {_fmt(min(es))}-{_fmt(max(es))} % for omega_2 > 2")
-            holds = holds and max(es) <= _tol("unmodelled-mode",
-                                              "denominator e_p for omega_2 > 2 at most")
+        pts = [(w, e) for w, e in _curve(rows, "omega2", "ep_den", hb2=hb) if w > 2.0]
+        if pts:
+            es = [e for _, e in pts]
+            falls = len(es) >= 2 and all(b <= a for a, b in zip(es, es[1:], strict=False))
+            parts.append(f"h'={_fmt(hb)}: {_fmt(es[0])} % at omega_2 = {_fmt(pts[0][0])} -> "
+                         f"{_fmt(es[-1])} % at {_fmt(pts[-1][0])} "
+                         f"({'falling' if falls else 'not falling'})")
+            holds = holds and falls and max(es) <= _tol(
+                "unmodelled-mode", "denominator e_p for omega_2 > 2 at most")
     return "; ".join(parts), holds
 
 
@@ -576,14 +593,15 @@ def _check_unmod_near(rows):
 UNMODELLED = Study(
     name="unmodelled-mode", figure="III-16",
     title="denominator e_p of a second-order LMS on a two-mode plant vs omega_2", section="III-C",
-    sweep=Sweep({**MODAL, "mu": 0.008},
+    sweep=Sweep(UNMODELLED_BASE,
                 {"hb2": [1.0, 2.0, 5.0],
                  "omega2": [0.25, 0.5, 0.75, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0,
                             9.0, 10.0]}),
-    quick=Sweep({**MODAL, "mu": 0.008}, {"hb2": [1.0, 5.0], "omega2": [0.5, 2.0, 5.0, 10.0]}),
+    quick=Sweep(UNMODELLED_BASE, {"hb2": [1.0, 5.0], "omega2": [0.5, 2.0, 3.0, 5.0, 10.0]}),
     findings=(
-        Finding("remarkably good for omega_2 > 2 rad/s (axis 0-4 %)", "reported",
-                _check_unmod_far, "start at truth alpha -5 %, beta +5 %"),
+        Finding("remarkably good for omega_2 > 2 rad/s (axis 0-4 %), falling as omega_2 grows",
+                "asserted", _check_unmod_far,
+                "start at mode 1's coefficients: e_p <= 4 % and never rising for omega_2 > 2"),
         Finding("error grows as omega_2 -> 1 rad/s, almost divergent for h' > 2", "reported",
                 _check_unmod_near, "same"),
     ),
@@ -592,7 +610,8 @@ UNMODELLED = Study(
                          ("x", 1.0, "omega_1 = 1 rad/s")), xlabel="omega_2 (rad/s)"),
     columns=("ep_den", "ep_num", "sigma_lms", "diverged"),
     notes=("zeta_1 = zeta_2 = .5, h' = b' (Fig III-16's garbled legend read as 1, 2, 5); "
-           "truth = mode 1 alone"),
+           "truth = mode 1 alone, also the LMS's start (from truth -5 %/+5 % e_p stays at "
+           "8.1-8.5 %: the start's error in the slow directions)"),
 )
 
 
