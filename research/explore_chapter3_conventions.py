@@ -4,10 +4,10 @@
 For the five trends the studies do not show -- the amplitude double minimum (fig III-6), the
 damping minimum near zeta = .5 (fig III-11), 15 deg of phase near 30 rad/s at 25 Hz (fig
 III-12), the 15 deg frequency ratio 1/10-1/4 (fig III-14) and the unmodelled mode's error
-falling as omega_2 grows past 2 (fig III-16) -- this script evaluates the study cases
-(:func:`equivsys.studies.cases.evaluate_case`, the same pure functions ``equivsys study`` runs)
-under every convention the figures could imply and prints, per convention, the feature the
-thesis shows:
+falling as omega_2 grows past 2 (fig III-16; shown with the LMS started at mode 1) -- this
+script evaluates the study cases (:func:`equivsys.studies.cases.evaluate_case`, the same
+pure functions ``equivsys study`` runs) under every convention the figures could imply and
+prints, per convention, the feature the thesis shows:
 
 * the hold on the predictor output (``hold``: sums of the samples, or the held prediction
   integrated exactly), the transient before the evaluated period (20 s / 200 s), the step size;
@@ -19,8 +19,14 @@ Usage::
 
     .venv/bin/python research/explore_chapter3_conventions.py [--only NAME]
 
-(NAME one of amplitude, damping, phase, margin, unmodelled; about 2 minutes on one core for
-all). Not run by the tests.
+(NAME one of amplitude, damping, phase, margin, unmodelled, adaptation; about 2 minutes on one
+core for all). Not run by the tests.
+
+``adaptation`` is the diagnosis behind the second-order rows: the LMS trajectory of a few cases
+(e_p at the start and later), the eigenvalues of the regressor covariance with their LMS time
+constants ``1 / (2 mu lambda)``, the step size one slow time constant in the run would need
+against the stability bound ``1 / lambda_max`` (eq 2.24), and the least-squares asymptote
+(the Wiener solution ``R^-1 p`` of eqs 2.18-2.23 over the record) the filter would converge to.
 """
 
 from __future__ import annotations
@@ -31,8 +37,12 @@ import math
 
 import numpy as np
 
+from equivsys.models import discretize, parameter_error, theoretical_arma
+from equivsys.sim.plants import simulate_open_loop
+from equivsys.sim.signals import pulsed_wave, sample_times
 from equivsys.studies.builtin import FIRST_ORDER, MODAL, PHASE, VARIANTS, _wells
-from equivsys.studies.cases import evaluate_case
+from equivsys.studies.cases import _lms, evaluate_case
+from equivsys.systems import modal_plant
 
 
 def _variant(v: dict) -> dict:
@@ -87,6 +97,25 @@ def damping():
               f"{d.get(0.0, math.nan):.3g} / {d.get(0.5, math.nan):.3g} / "
               f"{d.get(2.0, math.nan):.3g} | {below[0] if below else '-'} |")
     print()
+    print("Raw data near the stability bound (start truth -/+ 5 %):\n")
+    for mu in (0.5, 1.0, 2.0, 3.0):
+        rows = [evaluate_case(dict(MODAL, zeta1=z, mu=mu, seed=0)) for z in zetas]
+        print(f"* mu {mu:g}: ep_den " + ", ".join(
+            f"{z:g}: {'div' if r['diverged'] else format(r['ep_den'], '.3g')}"
+            for z, r in zip(zetas, rows, strict=True)))
+    print("\nStart held at the nominal (zeta = .5) model -/+ e0 for every zeta, mu .005, 200 s:\n")
+    nominal = _modal_data(0.5, 0.0, 0.0)[3]
+    for e0 in (0.05, 0.02, 0.0):
+        a0, b0 = nominal.alpha * (1 - e0), nominal.beta * (1 + e0)
+        out = []
+        for z in zetas[1:]:
+            _, u, y, tr = _modal_data(z, 0.0, 0.0)
+            h = _lms(MODAL, 2, y, u[:, None], a0, b0)
+            out.append(f"{z:g}: {parameter_error(h.alpha[-1], tr.alpha):.3g} "
+                       f"(start {parameter_error(a0, tr.alpha):.3g}, numerator "
+                       f"{parameter_error(h.beta[-1].ravel(), tr.beta.ravel()):.3g})")
+        print(f"* -/+ {e0:g}: ep_den " + ", ".join(out))
+    print()
 
 
 def _cross15(fs: float, mu: float, hold: str, trans: float, omegas) -> float:
@@ -134,8 +163,8 @@ def unmodelled():
     print("| h' | regressor / scaling | mu | run (s) | initial error | norm | e_p at omega_2 "
           "1.25 / 2 / 4 / 10 (%) | falls past 2 |")
     print("|---|---|---|---|---|---|---|---|")
-    for hb, v, mu, dur, e0 in itertools.product((1.0, 2.0), VARIANTS[:3:2], (0.008, 0.05),
-                                                (200.0, 1000.0), (0.05, 0.2)):
+    for hb, v, mu, dur, e0 in itertools.product((1.0, 2.0, 5.0), VARIANTS[:3:2], (0.008, 0.05),
+                                                (200.0, 1000.0), (0.0, 0.05, 0.2)):
         rows = [evaluate_case(dict(MODAL, **_variant(v), hb2=hb, omega2=w, mu=mu,
                                    duration_s=dur, init_error=e0, seed=0)) for w in w2s]
         for norm in ("ep", "ep_den"):
@@ -150,8 +179,60 @@ def unmodelled():
     print()
 
 
+def _modal_data(zeta: float, hb2: float, omega2: float, dur: float = 200.0):
+    fs = MODAL["rate_hz"]
+    m1 = {"omega": 1.0, "zeta": zeta, "b": 1.0, "h": 1.0}
+    modes = [m1] + ([{"omega": omega2, "zeta": 0.5, "b": hb2, "h": hb2}] if hb2 else [])
+    t = sample_times(fs, dur)
+    u = pulsed_wave(t, MODAL["u_amp"], MODAL["omega_in"])
+    y = simulate_open_loop(modal_plant(modes), 1.0 / fs, u)[0]
+    return t, u, y, theoretical_arma(discretize(modal_plant([m1]), 1.0 / fs))
+
+
+def adaptation():
+    """Figs III-11 / III-16: does the second-order LMS adapt, and in which directions?"""
+    fs, n_run = MODAL["rate_hz"], int(MODAL["duration_s"] * MODAL["rate_hz"])
+    print("## Second-order LMS (figs III-11, III-16): adaptation diagnosis, start truth -/+ 5 %\n")
+    print("| case | mu | ep_den at 0 / 10 / 50 / 200 s (%) | ep_num at 0 / 200 s (%) | "
+          "regressor eigenvalues | time constants (s) | mu for one slow time constant in "
+          "200 s / bound 1/lambda_max | LS asymptote ep_den / ep_num (%) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for zeta, hb, w2, mu in ((0.1, 0, 0, 0.005), (0.5, 0, 0, 0.005), (2.0, 0, 0, 0.005),
+                             (0.5, 1.0, 2.0, 0.008), (0.5, 1.0, 5.0, 0.008),
+                             (0.5, 1.0, 10.0, 0.008), (0.5, 5.0, 5.0, 0.008)):
+        t, u, y, tr = _modal_data(zeta, hb, w2)
+        h = _lms(dict(MODAL, mu=mu), 2, y, u[:, None], tr.alpha * 0.95, tr.beta * 1.05)
+        ks = [int(s * fs) for s in (0.0, 10.0, 50.0)] + [len(t) - 1]
+        den = [parameter_error(h.alpha[k], tr.alpha) for k in ks]
+        num = [parameter_error(h.beta[k].ravel(), tr.beta.ravel()) for k in (0, len(t) - 1)]
+        yy = y[:, 0]
+        phi = np.stack([yy[1:-1], yy[:-2], u[1:-1], u[:-2]], axis=1)
+        lam = np.linalg.eigvalsh(phi.T @ phi / len(phi))
+        ls = np.linalg.lstsq(phi, yy[2:], rcond=None)[0]
+        case = f"zeta {zeta:g}" + (f", h' {hb:g}, omega_2 {w2:g}" if hb else "")
+        print(f"| {case} | {mu:g} | {' / '.join(f'{e:.3g}' for e in den)} | "
+              f"{num[0]:.3g} / {num[1]:.3g} | {', '.join(f'{v:.2g}' for v in lam)} | "
+              f"{', '.join(f'{1 / (2 * mu * v) / fs:.3g}' for v in lam)} | "
+              f"{1 / (2 * n_run * lam[0]):.3g} / {1 / lam[-1]:.3g} | "
+              f"{parameter_error(ls[:2], tr.alpha):.3g} / "
+              f"{parameter_error(ls[2:], tr.beta.ravel()):.3g} |")
+    print("\nBest YNORM/UNORM ratio (per-group step sizes mu/YNORM^2, mu/UNORM^2; section II-B):"
+          " slow time constants covered in 200 s at mu = 1 / lambda_max of the scaled R\n")
+    for zeta in (0.1, 0.5, 2.0):
+        t, u, y, _ = _modal_data(zeta, 0.0, 0.0)
+        yy = y[:, 0]
+        phi = np.stack([yy[1:-1], yy[:-2], u[1:-1], u[:-2]], axis=1)
+        r = phi.T @ phi / len(phi)
+        best = max((2 * n_run * ev.min() / ev.max(), s) for s in np.logspace(-4, 4, 161)
+                   for ev in [np.linalg.eigvalsh(np.diag([1, 1, s, s]) ** 0.5 @ r
+                                                 @ np.diag([1, 1, s, s]) ** 0.5)])
+        print(f"* zeta {zeta:g}: {best[0]:.3g} time constants (beta/alpha step ratio "
+              f"{best[1]:.3g})")
+    print()
+
+
 PARTS = {"amplitude": amplitude, "damping": damping, "phase": phase, "margin": margin,
-         "unmodelled": unmodelled}
+         "unmodelled": unmodelled, "adaptation": adaptation}
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

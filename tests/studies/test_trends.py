@@ -92,7 +92,9 @@ def test_promoted_amplitude_and_sample_rate(quick):
 @pytest.mark.parametrize("name", ["damping", "unmodelled-mode", "phase-margin", "n-parameters"])
 def test_reported_studies_show_ours_beside_the_thesis(quick, name):
     res = quick(name)
-    assert {f["kind"] for f in res.findings} == {"reported"}
+    assert "reported" in {f["kind"] for f in res.findings}
+    if name != "unmodelled-mode":
+        assert {f["kind"] for f in res.findings} == {"reported"}
     text = res.table_text
     assert "[reported] thesis:" in text and "ours:" in text and "base setup:" in text
     for key in ("mu", "regressor", "normalization"):
@@ -152,3 +154,49 @@ def test_amplitude_double_minimum_then_divergence_from_zero_start(quick):
     doc = (Path(__file__).parents[2] / "docs" / "studies.md").read_text()
     row = next(line for line in doc.splitlines() if line.startswith("| amplitude | double"))
     assert "eq-raw-zero" in row and "not reproduced" not in row
+
+
+def test_unmodelled_mode_error_small_and_falling_beyond_omega2_2(quick):
+    """Fig III-16 (section III-C): started at mode 1's coefficients, the denominator e_p of the
+    second-order LMS on the two-mode plant stays within the figure's 0-4 % axis and falls (never
+    rises) as omega_2 grows past 2 rad/s, for every h' run. Re-derived from the rows."""
+    res = quick("unmodelled-mode")
+    assert res.study.sweep.base["init_error"] == 0.0 and res.study.sweep.base["mu"] == 0.008
+    hbs = {r["hb2"] for r in res.rows}
+    assert len(hbs) >= 2
+    for hb in hbs:
+        far = [e for w, e in curve(res, "omega2", "ep_den", hb2=hb) if w > 2.0]
+        assert len(far) >= 3, hb
+        assert all(math.isfinite(e) and e <= 4.0 for e in far), hb
+        assert all(b <= a for a, b in zip(far, far[1:], strict=False)), hb
+    assert res.findings[0]["kind"] == "asserted" and res.findings[0]["holds"] is True
+
+
+def test_unmodelled_mode_start_error_in_slow_directions_survives_the_run():
+    """Why fig III-16 needs the start at mode 1 (section III-C: mu = .008, 20 Hz, 200 s): the
+    two slowest directions of the regressor covariance R = E[phi phi^T] have LMS time
+    constants 1 / (2 mu lambda) longer than the run, and the LMS from truth -5 % / +5 % ends
+    above the figure's 4 % at every omega_2 > 2 (the start's error, not the unmodelled mode's
+    bias)."""
+    import numpy as np
+
+    from equivsys.sim.plants import simulate_open_loop
+    from equivsys.sim.signals import pulsed_wave, sample_times
+    from equivsys.studies.builtin import UNMODELLED_BASE
+    from equivsys.studies.cases import evaluate_case
+    from equivsys.systems import modal_plant
+
+    base = dict(UNMODELLED_BASE, hb2=1.0, omega2=5.0, seed=0)
+    fs, mu, dur = base["rate_hz"], base["mu"], base["duration_s"]
+    t = sample_times(fs, dur)
+    u = pulsed_wave(t, base["u_amp"], base["omega_in"])
+    modes = [{"omega": 1.0, "zeta": 0.5, "b": 1.0, "h": 1.0},
+             {"omega": 5.0, "zeta": 0.5, "b": 1.0, "h": 1.0}]
+    y = simulate_open_loop(modal_plant(modes), 1.0 / fs, u)[0][:, 0]
+    phi = np.stack([y[1:-1], y[:-2], u[1:-1], u[:-2]], axis=1)   # eq 2.28 regressor, n = 2
+    lam = np.linalg.eigvalsh(phi.T @ phi / len(phi))
+    tau_s = 1.0 / (2.0 * mu * lam) / fs
+    assert tau_s[0] > dur and tau_s[1] > dur
+    for w2 in (3.0, 5.0, 10.0):
+        r = evaluate_case(dict(base, omega2=w2, init_error=0.05))
+        assert r["ep_den"] > 4.0, w2

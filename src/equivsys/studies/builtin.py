@@ -430,9 +430,10 @@ DAMPING = Study(
                          ("x", 1.3, "thesis: numerator < denominator beyond 1.3")),
                   xlabel="zeta (–)"),
     columns=("ep_den", "ep_num", "sigma_lms", "diverged"),
-    notes=("numerator coefficients are ~1.2e-3 at 20 Hz; with mu = .005 the LMS barely "
-           "moves in 200 s (eigenvalue spread of the regressors); zeta = 0 resonates with the "
-           "input"),
+    notes=("numerator coefficients are ~1.2e-3 at 20 Hz; in 200 s the LMS converges only "
+           "along its two fast directions (the DC-gain combinations), the slow ones have time "
+           "constants of 1300 s to 5e6 s at mu = .005, and one of them within 200 s would need "
+           "mu above the stability bound; zeta = 0 resonates with the input"),
 )
 
 
