@@ -191,3 +191,16 @@ def test_the_spacecraft_mimo_start_is_slower_to_drift_than_the_rho_c_100_design(
     shipped, full = radius(sc), radius(validate(data, "rho_C = 100 start"))
     # growth over the 150 s run: radius ** (150 s x 20 Hz)
     assert full ** 3000 > 100.0 and shipped ** 3000 < 3.0, (shipped, full)
+
+
+def test_initial_weights_with_published_gains_are_refused():
+    """[compensator] rho_filter / rho_regulator weigh a design; with source = 'published' the
+    error names the file and the key instead of ignoring them."""
+    from equivsys.scenarios._build_plant import build_compensator
+
+    sc = load_scenario("helicopter-failure-fixed")
+    assert sc.data["compensator"]["source"] == "published"
+    for key in ("rho_filter", "rho_regulator"):
+        data = dict(sc.data, compensator=dict(sc.data["compensator"], **{key: 1.0}))
+        with pytest.raises(ScenarioError, match=rf"compensator\.{key}: only with source"):
+            build_compensator(validate(data, "published + weight"))

@@ -284,6 +284,10 @@ def build_compensator(scenario: Scenario) -> Compensator:
     model = design_model(scenario)
     try:
         if comp["source"] == "published":
+            for key in ("rho_filter", "rho_regulator"):
+                if key in comp:
+                    raise ScenarioError(f"{src}: compensator.{key}: only with source = "
+                                        "'design' (published gains have no weights)")
             for key in ("K", "C", "F"):
                 if key not in comp:
                     raise ScenarioError(f"{src}: compensator.{key}: required for published "
