@@ -242,14 +242,11 @@ def step_against_update(reps: int = 20_000) -> tuple[dict, list[str]]:
 
 
 def _store(key: str, value) -> None:
-    path = HERE / "results.json"
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[key] = value
-    fd, tmp = tempfile.mkstemp(dir=HERE, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
+    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
+    under ``make bench``: benchmarks/run.py is the script)."""
+    from results_store import store
 
+    store(key, value)
 
 def run() -> str:
     """Both measurements; returns the printed text (and stores them in results.json).

@@ -145,20 +145,16 @@ def run() -> str:
                          f"{t['cpu'] / b['cpu']:.2f}")
             stored[kind] = {"file_bytes": size, **{f"{w}_{k}": v for w, r in res.items()
                                                    for k, v in r.items()}}
-    _store(stored)
+    _store("datafile", stored)
     return "\n".join(lines)
 
 
-def _store(value: dict) -> None:
-    """Put ``value`` under "datafile" in benchmarks/results.json (atomically)."""
-    path = HERE / "results.json"
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data["datafile"] = value
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
+def _store(key: str, value) -> None:
+    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
+    under ``make bench``: benchmarks/run.py is the script)."""
+    from results_store import store
 
+    store(key, value)
 
 if __name__ == "__main__":
     print(run())

@@ -166,26 +166,18 @@ def run() -> str:
              f"RLS.run() / (regression matrix + lstsq):  {t_run / t_all:.2f}  "
              f"({1e3 * t_run:.1f} ms / {1e3 * t_all:.1f} ms)",
              f"lstsq wall clock (perf_counter):          {1e3 * t_wall:.1f} ms"]
-    _store({"size": [N, M, R], "rls_update_ns": rls_ns, "lms_update_ns": lms_ns,
+    _store("identify", {"size": [N, M, R], "rls_update_ns": rls_ns, "lms_update_ns": lms_ns,
             "list_ns": list_ns, "array_ns": arr_ns, "run_s": t_run, "lstsq_s": t_ls,
             "n_run": N_RUN, "loadavg": load})
     return "\n".join(lines)
 
 
-def _store(value: dict) -> None:
-    """Put ``value`` under "identify" in benchmarks/results.json (atomically)."""
-    import json
-    import tempfile
-    from pathlib import Path
+def _store(key: str, value) -> None:
+    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
+    under ``make bench``: benchmarks/run.py is the script)."""
+    from results_store import store
 
-    path = Path(__file__).with_name("results.json")
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data["identify"] = value
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
-
+    store(key, value)
 
 if __name__ == "__main__":
     print(run())

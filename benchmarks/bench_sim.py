@@ -159,20 +159,11 @@ def compiled_loop() -> tuple[dict, list[str]]:
 
 
 def _store(key: str, value) -> None:
-    import json
-    import os
-    import tempfile
-    from pathlib import Path
+    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
+    under ``make bench``: benchmarks/run.py is the script)."""
+    from results_store import store
 
-    here = Path(__file__).parent
-    path = here / "results.json"
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[key] = value
-    fd, tmp = tempfile.mkstemp(dir=here, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
-
+    store(key, value)
 
 def run() -> str:
     """Time each closed-loop scenario and return the printed table.
