@@ -90,3 +90,17 @@ def test_a_model_file_with_strings_is_refused_by_identify(tmp_path):
         identify_file(p, ["u"], ["y"], 0.1, order=2, method="imlms",
                       known_model=tmp_path / "model.json", out=tmp_path / "fit")
     assert not (tmp_path / "fit").exists()
+
+
+def test_a_model_file_cannot_ask_for_a_huge_delay():
+    """Found by an attacker: ``"delay": 10**12`` in a model file was accepted and only ran out
+    of memory when the model was used (its proper form stores delay + n_beta - 1 numerator
+    matrices). The delay is bounded by MAX_DELAY, in the constructor and so in the file."""
+    from equivsys.models import MAX_DELAY
+
+    d = ArmaModel([0.5], [1.0]).to_dict()
+    for bad in (10 ** 12, MAX_DELAY + 1):
+        with pytest.raises(ValueError, match=r"model\.delay: expected an integer number of "
+                                             r"samples from 1 to"):
+            ArmaModel.from_dict(dict(d, delay=bad))
+    assert ArmaModel.from_dict(dict(d, delay=MAX_DELAY)).delay == MAX_DELAY

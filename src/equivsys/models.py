@@ -49,7 +49,12 @@ __all__ = [
     "theoretical_arma",
     "combine_denominators",
     "parameter_error",
+    "MAX_DELAY",
 ]
+
+#: Largest input delay of an :class:`ArmaModel`, in samples (its proper form stores
+#: ``delay + n_beta - 1`` numerator matrices, so a model file cannot ask for terabytes).
+MAX_DELAY = 1_000_000
 
 
 #: The conversions to and from python-control and scipy used by the ``to_control`` /
@@ -170,8 +175,8 @@ class ArmaModel:
         Direct (lag-0) numerator matrix ``D`` (default none: zero). In the s domain it is the
         feed-through ``D`` of ``D + M(s)/d(s)``.
     delay : int
-        Input delay of ``B_1`` in samples, >= 1 (default 1, the thesis's unit delay); ``B_i``
-        multiplies ``u(k - delay - i + 1)``. z domain only.
+        Input delay of ``B_1`` in samples, 1 to :data:`MAX_DELAY` (default 1, the thesis's
+        unit delay); ``B_i`` multiplies ``u(k - delay - i + 1)``. z domain only.
 
     Examples
     --------
@@ -206,8 +211,10 @@ class ArmaModel:
             raise ValueError(f"domain: expected 'z' or 's', got {domain!r}")
         if dt is not None and not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: expected a positive sample period, got {dt!r}")
-        if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 1:
-            raise ValueError(f"delay: expected an integer number of samples >= 1, got {delay!r}")
+        if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or \
+                not 1 <= delay <= MAX_DELAY:
+            raise ValueError(f"delay: expected an integer number of samples from 1 to "
+                             f"{MAX_DELAY}, got {delay!r}")
         if delay != 1 and domain == "s":
             raise ValueError("delay: an input delay is a z-domain notion; use delay=1 with "
                              "domain='s'")
