@@ -69,7 +69,8 @@ LONG = {"sampling": {"duration_s": 150.0}, "merit": {"windows": [[0, 50], [50, 1
 #: docs/chapter6.md stay reproducible.
 CALIBRATION_START = {"compensator": {"rho_regulator": None},
                      "supervisor": {"fallback_u_ratio": None},
-                     "identifier": {"mu_alpha": [3.0, 0.0, 7.0, 0.0]}}
+                     "identifier": {"mu_alpha": [3.0, 0.0, 7.0, 0.0],
+                                    "mu_beta": [0.0015, 0.003]}}
 
 
 def variant(name: str, overrides: dict):

@@ -20,6 +20,7 @@ Two worker processes (the machine is shared). A full sweep is 120 runs, about a 
 from __future__ import annotations
 
 import argparse
+import itertools
 import pprint
 import re
 import sys
@@ -101,34 +102,59 @@ def _initial_radius(rho: float) -> float:
 #: The stage step sizes the start was searched with (those of the rho_C = 100 calibration,
 #: research/calibrate_mimo.py); STEP_GRID then re-places the modes at the chosen start.
 CALIBRATION_MU_ALPHA = [3.0, 0.0, 7.0, 0.0]
-#: Factors on the stage-1 and stage-2 mu_alpha of CALIBRATION_MU_ALPHA (mu_beta as shipped).
-STEP_GRID = ((1.0, 1.0), (5.0, 0.5), (10.0, 0.5), (20.0, 0.5), (24.0, 0.5), (26.0, 0.5),
-             (26.0, 0.7), (26.0, 1.0), (28.0, 0.5), (40.0, 0.5))
+#: The mu_beta of that calibration.
+CALIBRATION_MU_BETA = [0.0015, 0.003]
+#: Factors (a1, a2, b1, b2) on the stage-1 / stage-2 mu_alpha of CALIBRATION_MU_ALPHA and the
+#: stage-1 / stage-2 mu_beta of CALIBRATION_MU_BETA.
+STEP_GRID = tuple(itertools.product((1.0, 16.0, 20.0, 26.0, 32.0), (0.3, 0.5, 0.7, 1.0),
+                                    (0.5, 1.0, 2.0), (0.5, 1.0, 2.0)))
 
 
 def _initial_cell(args):
     rho, fu, fraction, seed = args
     over = {"compensator": {"rho_regulator": rho}, "supervisor": {"fallback_u_ratio": fu},
-            "identifier": {"mu_alpha": CALIBRATION_MU_ALPHA}}
+            "identifier": {"mu_alpha": CALIBRATION_MU_ALPHA, "mu_beta": CALIBRATION_MU_BETA}}
     return args, matrix.noise_run("spacecraft-mimo", fraction, seed, None, over)
 
 
 def _step_cell(args):
-    a1, a2 = args
+    a1, a2, b1, b2 = args
     mu = [CALIBRATION_MU_ALPHA[0] * a1, 0.0, CALIBRATION_MU_ALPHA[2] * a2, 0.0]
+    mub = [CALIBRATION_MU_BETA[0] * b1, CALIBRATION_MU_BETA[1] * b2]
     return args, matrix.noise_run("spacecraft-mimo", 0.0, 1, None,
-                                  {"identifier": {"mu_alpha": mu}})
+                                  {"identifier": {"mu_alpha": mu, "mu_beta": mub}})
+
+
+def _long_cell(args):
+    fraction, seed = args
+    return args, matrix.noise_run("spacecraft-mimo", fraction, seed, None,
+                                  {"sampling": {"duration_s": LONG_S}})
+
+
+#: The long runs of --initial: spacecraft-mimo over this many units (10 x its own).
+LONG_S = 1500.0
+
+
+def long_runs() -> dict:
+    """spacecraft-mimo over :data:`LONG_S` with each sweep noise level, seed 1: ``fraction ->
+    (max |y|, the verdict's reason or None, modes installed)``."""
+    with Pool(2) as pool:
+        res = dict(pool.map(_long_cell, [(f, 1) for f in matrix.NOISE_FRACTIONS]))
+    return {f: (round(r["max_y"], 3), r["diverged"], r["events"].get("add-mode", 0))
+            for (f, _), r in res.items()}
 
 
 def step_search() -> dict:
-    """Stage step sizes at the shipped start (:data:`STEP_GRID`): ``(a1, a2) -> (identified
-    frequencies rad/unit, noise-free sigma_c per output over 100-150)``."""
+    """Stage step sizes at the shipped start (:data:`STEP_GRID`): ``(a1, a2, b1, b2) ->
+    (frequencies of the modes installed rad/unit, noise-free sigma_c per output over 100-150,
+    the final loop's largest pole modulus with the true plant)``."""
     with Pool(2) as pool:
-        res = dict(pool.map(_step_cell, STEP_GRID))
+        res = dict(pool.map(_step_cell, STEP_GRID, chunksize=4))
     out = {}
     for key, r in res.items():
         freqs = [round(float(w), 3) for w in r["mode_frequencies"]]
-        out[key] = (freqs, round(float(r["windows"]["sigma_c_100_150s"] / np.sqrt(2)), 4))
+        out[key] = (freqs, round(float(r["windows"]["sigma_c_100_150s"] / np.sqrt(2)), 4),
+                    round(float(r["final_max_abs_z"]), 6))
     return out
 
 
@@ -225,6 +251,10 @@ def main(argv=None) -> None:
                                                      for k, v in steps.items()) + "}\n")
         for k, v in steps.items():
             print("steps", k, v)
+        long = long_runs()
+        _pin("LONG", "LONG: dict = {\n" + "".join(f"    {k!r}: {v!r},\n"
+                                                   for k, v in long.items()) + "}\n")
+        print("long", long)
         bias = biased_modes()
         _pin("BIAS", "BIAS: dict = {\n" + "".join(f"    {k!r}: {v!r},\n"
                                                    for k, v in bias.items()) + "}\n")

@@ -96,7 +96,8 @@ TEST_SEEDS = (1, 3)
 def test_noise_sweep(name, fraction):
     """White sensor noise at 0.04 %, 0.4 % and 4 % of y_amp over the whole scenario: the
     record does not diverge (a loss-of-control event, max |y| above y_limit, or RMS(y_com - y)
-    of the last decision interval above twice the one before and above the command's: the one
+    of each of the last two decision intervals above twice the one before and above the
+    command's: the one
     verdict, equivsys.scenarios.verdict.divergence, with the controller's y_limit or, where
     that is infinite, 10 y_amp), except the cells pinned in NOISE_DIVERGED; the summary's
     closed_loop_stable and divergence are that verdict recomputed from the record (so a

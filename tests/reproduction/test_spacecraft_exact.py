@@ -70,12 +70,13 @@ def _without_probe(calibration=True):
 def _calibration_start():
     """spacecraft-mimo as research/calibrate_mimo.py runs it: the initial compensator at
     [design]'s rho_C = 100, the probation's default |u| test and the stage step sizes
-    mu_alpha = [3, 0, 7, 0] of that calibration (docs/chapter6.md); the shipped scenario starts
-    on a low-authority design instead (docs/faults.md)."""
+    mu_alpha = [3, 0, 7, 0], mu_beta = [.0015, .003] of that calibration (docs/chapter6.md);
+    the shipped scenario starts on a low-authority design instead (docs/faults.md)."""
     d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
     d["compensator"].pop("rho_regulator")
     d["supervisor"].pop("fallback_u_ratio")
     d["identifier"]["mu_alpha"] = [3.0, 0.0, 7.0, 0.0]
+    d["identifier"]["mu_beta"] = [0.0015, 0.003]
     return validate(d, "spacecraft-mimo at the calibration's start")
 
 
@@ -83,7 +84,7 @@ def test_vi_b_mimo_imlms_built_pinned(runs):
     """Section VI-B MIMO (thesis: exact .038 < IMLMS-built .051, both below SISO), as shipped
     (the low-authority start and its stage step sizes, docs/faults.md): the modes land within
     2 % of the thesis's 1.04 and 2.52 rad/unit, exact < IMLMS holds, "below the SISO values"
-    is not reached: per-output sigma_c over 100-150 .203 (research/noise_sweep.py --initial)
+    is not reached: per-output sigma_c over 100-150 .196 (research/noise_sweep.py --initial)
     against SISO IMLMS-3 .151. At this start the probe adds little (within .01)."""
     res = run_scenario(load_scenario("spacecraft-mimo"))
     imlms = res.metrics
@@ -93,7 +94,8 @@ def test_vi_b_mimo_imlms_built_pinned(runs):
     assert exact["sigma_c_per_output"] < s[2]
     assert abs(freqs[0] / 1.04 - 1) < 0.02 and abs(freqs[1] / 2.52 - 1) < 0.02  # thesis
     assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05  # exact 1, 2.52
-    assert s[2] == pytest.approx(0.203, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert s[2] == pytest.approx(0.196, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert imlms["final_loop_stable"]  # the installed loop with the true plant
     siso_imlms3 = run_scenario(load_scenario("spacecraft-model-building")).metrics[
         "sigma_c_100_150s"]
     assert s[2] > siso_imlms3 > runs[3].metrics["sigma_c_per_output"]  # not below SISO IMLMS-3

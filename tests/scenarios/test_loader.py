@@ -1,6 +1,7 @@
 """Scenario files: validation errors name the file, the key and what was expected."""
 
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -83,3 +84,24 @@ def test_bad_closed_loop_scenarios(mutate, match):
     mutate(d)
     with pytest.raises(ScenarioError, match=match):
         validate(d, "bad.toml")
+
+
+def test_an_integer_beyond_the_float_range_names_the_key(tmp_path):
+    """Found by an attacker: an integer literal of 400 digits for a numeric key raised a raw
+    OverflowError (math.isfinite), and one of 5000 digits Python's digit-limit ValueError,
+    neither naming the file or the key."""
+    import copy
+
+    from equivsys.scenarios import validate
+
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d["compensator"]["rho_regulator"] = 10 ** 400
+    with pytest.raises(ScenarioError, match=r"big: compensator\.rho_regulator: expected a "
+                                            r"finite number, got an integer of 401 digits"):
+        validate(d, "big")
+    text = (Path(__file__).parents[2] / "src" / "equivsys" / "scenarios"
+            / "first-order-demo.toml").read_text()
+    p = tmp_path / "digits.toml"
+    p.write_text(text.replace("seed = ", "seed = " + "9" * 5000 + " # ", 1))
+    with pytest.raises(ScenarioError, match=r"digits\.toml: not a scenario"):
+        load_scenario(p)

@@ -51,3 +51,21 @@ def test_an_output_beyond_ten_y_amp_is_a_divergence_with_the_rules_off(run, fact
     if diverged:
         assert m["divergence"].startswith("max |y|")
 
+
+
+def test_a_stable_loop_ending_just_after_a_command_step_is_not_diverged():
+    """Found by a new user: a bounded loop whose run ended 8 samples after a command step was
+    reported diverged (its last window's tracking error jumped past twice the one before and
+    past the command's RMS). A divergence now needs that growth over the last two windows in a
+    row (equivsys.scenarios.verdict); a growing error still is one."""
+    from equivsys.scenarios.verdict import divergence
+
+    t = np.arange(3000)
+    c = np.where((t // 250) % 2 == 0, 1.0, -1.0)
+    y = np.zeros_like(c)
+    for k in range(1, len(c)):
+        y[k] = y[k - 1] + 0.1 * (c[k - 1] - y[k - 1])  # a stable first-order lag, tau 10
+    end = 250 * 11 + 8
+    assert divergence(y[:end, None], c[:end, None], [], np.inf, 10) is None
+    growing = c - 1e-9 * np.exp(t / 12.0)  # an error growing by e^(10/12) = 2.3 per window
+    assert "grew" in divergence(growing[:end, None], c[:end, None], [], np.inf, 10)

@@ -118,9 +118,22 @@ def _is_number(v) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
+def _shown(v) -> str:
+    """``repr(v)``, short: an integer beyond the float range is named by its size (its digits
+    could be thousands long)."""
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) > 2 ** 1023:
+        return f"an integer of {len(str(abs(v))) if v.bit_length() < 14000 else 'over 4300'} digits"
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _check_number(v, path, src, spec: Key):
-    if not _is_number(v) or not math.isfinite(v):
-        raise ScenarioError(f"{src}: {path}: expected a finite number, got {v!r}")
+    try:
+        finite = _is_number(v) and math.isfinite(v)
+    except OverflowError:  # an integer literal beyond the float range
+        finite = False
+    if not finite:
+        raise ScenarioError(f"{src}: {path}: expected a finite number, got {_shown(v)}")
     if spec.positive and v <= 0:
         raise ScenarioError(f"{src}: {path}: expected a number > 0, got {v!r}")
     if spec.nonneg and v < 0:
@@ -522,6 +535,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         data = tomllib.loads(doc)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: not valid TOML: {exc}") from exc
+    except ValueError as exc:  # e.g. an integer literal of more than 4300 digits
+        raise ScenarioError(f"{src}: not a scenario: {exc}") from None
     except (RecursionError, MemoryError):  # arrays or inline tables nested thousands deep
         raise ScenarioError(f"{src}: not a scenario: values nested too deep") from None
     return validate(data, src)

@@ -6,10 +6,10 @@ A record has **diverged** when
 * a finite measurement exceeds ``y_limit`` (readings beyond ``y_extreme``, which the
   controller skipped as extreme, are not evidence: a plant that really went there ends in a
   loss of control), or
-* over the last decision window the tracking error RMS(y_com - y) exceeds twice that of the
-  window before, and also the RMS of the command over the last window (an error larger than
-  the signal it should follow: a jump of a small error, after a command step, is not a
-  divergence).
+* over each of the last two decision windows the tracking error RMS(y_com - y) exceeds twice
+  that of the window before it, and also the RMS of the command over that window (an error
+  growing past the signal it should follow, window after window: the jump of one window after
+  a command step, which a record that ends just after the step shows, is not a divergence).
 
 A **stable record** is one that has not diverged. This judges what happened -- the loop as the
 measurements show it -- not the design model's poles (those are ``final_loop_stable``).
@@ -27,7 +27,11 @@ import numpy as np
 
 from equivsys.controller.limits import Y_FACTOR
 
-__all__ = ["divergence", "verdict_y_limit"]
+__all__ = ["divergence", "verdict_y_limit", "GROWTH_WINDOWS_VERDICT"]
+
+#: Consecutive decision windows whose tracking error must each exceed twice the one before
+#: (module docstring).
+GROWTH_WINDOWS_VERDICT = 2
 
 
 def verdict_y_limit(y_limit: float | None, y_amp: float) -> float:
@@ -85,8 +89,18 @@ def divergence(y, y_com, events, y_limit: float, window: int,
     >>> y_com = np.ones((400, 1))
     >>> divergence(1 - np.exp(-t / 20.0)[:, None], y_com, [], 10.0, 100) is None
     True
-    >>> divergence(np.exp(t / 20.0)[:, None], y_com, [], np.inf, 100)
-    'the tracking error RMS grew from 1.01e+06 to 1.5e+08 over the last two windows of 100 samples'
+    >>> why = divergence(np.exp(t / 20.0)[:, None], y_com, [], np.inf, 100)
+    >>> for part in why.split(" over "):
+    ...     print(part)
+    the tracking error RMS grew from 6.79e+03 to 1.01e+06 to 1.5e+08
+    the last 3 windows of 100 samples
+
+    A record that ends just after a command step is not diverged (one window's jump):
+
+    >>> square = np.where((t // 50) % 2 == 0, 1.0, -1.0)[:, None]
+    >>> lagged = np.vstack([square[:1], square[:-1]])  # follows the command one sample late
+    >>> divergence(lagged[:351], square[:351], [], np.inf, 10) is None
+    True
     """
     for e in events:
         if e.get("kind") == "loss-of-control":
@@ -101,17 +115,22 @@ def divergence(y, y_com, events, y_limit: float, window: int,
         if ymax > y_limit:
             return f"max |y| = {ymax:.3g} beyond y_limit = {y_limit:.3g}"
     window = max(1, int(window))
-    if y.shape[0] >= 2 * window:
+    if y.shape[0] >= GROWTH_WINDOWS_VERDICT * window + window:
         e = y_com - y
         ok = np.all(np.isfinite(e), axis=1)
 
         def rms(a, mask):
             return float(np.sqrt(np.mean(np.sum(a[mask] ** 2, axis=1)))) if mask.any() else 0.0
 
-        last, prev = slice(-window, None), slice(-2 * window, -window)
-        e_last, e_prev = rms(e[last], ok[last]), rms(e[prev], ok[prev])
-        c_last = rms(y_com[last], ok[last])
-        if e_last > 2.0 * e_prev and e_last > c_last:
-            return (f"the tracking error RMS grew from {e_prev:.3g} to {e_last:.3g} over the "
-                    f"last two windows of {window} samples")
+        n = y.shape[0]
+        errs, cmds = [], []
+        for i in range(GROWTH_WINDOWS_VERDICT, -1, -1):  # oldest first
+            w = slice(n - (i + 1) * window, n - i * window)
+            errs.append(rms(e[w], ok[w]))
+            cmds.append(rms(y_com[w], ok[w]))
+        if all(errs[i] > 2.0 * errs[i - 1] and errs[i] > cmds[i]
+               for i in range(1, len(errs))):
+            path = " to ".join(f"{v:.3g}" for v in errs)
+            return (f"the tracking error RMS grew from {path} over the last "
+                    f"{len(errs)} windows of {window} samples")
     return None
