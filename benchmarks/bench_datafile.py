@@ -19,6 +19,12 @@ size; target: this tree at most 4 x in both (the 8-byte doubles of a record of 3
 are 2.7 x already). Also shown: thread CPU time of the read, best of :data:`ROUNDS`, and the
 ratio to ``numpy.loadtxt``.
 
+Also the CPU time of reading a header of :data:`WIDTHS` columns and one row (no ``columns=``),
+whose ratio shows how the time grows with the width: 10 for 10 times the columns if the
+reader's work is linear (Python's cyclic garbage collector, which scans the whole heap more
+often as more objects are made, adds to it: about 20 measured), 100 when it looked each column
+up by a scan of the header (6,000 / 60,000 columns: 0.19 / 18 s).
+
 Results go to ``benchmarks/results.json`` under ``"datafile"``.
 """
 
@@ -41,6 +47,8 @@ BASELINE = "bee1f8d"
 SIZE = 20 * 1024 ** 2
 #: Timing rounds (best of).
 ROUNDS = 3
+#: Header widths (columns) of the wide records, the second ten times the first.
+WIDTHS = (6_000, 60_000)
 
 _SCRIPT = r'''
 import json, sys, time, tracemalloc, types
@@ -145,8 +153,33 @@ def run() -> str:
                          f"{t['cpu'] / b['cpu']:.2f}")
             stored[kind] = {"file_bytes": size, **{f"{w}_{k}": v for w, r in res.items()
                                                    for k, v in r.items()}}
+        stored["wide header"] = wide = wide_headers(tmpd)
+        a, b = (wide[f"{w}_columns_cpu"] for w in WIDTHS)
+        lines.append(f"-- header of {WIDTHS[0]} / {WIDTHS[1]} columns, one row: {a:.3f} / "
+                     f"{b:.3f} s CPU, ratio {b / a:.1f} (10 if linear in the width)")
     _store("datafile", stored)
     return "\n".join(lines)
+
+
+def wide_headers(tmpd: Path) -> dict:
+    """Thread CPU time (s, best of :data:`ROUNDS`) of ``read_csv`` on a header of each of
+    :data:`WIDTHS` columns and one row, in this process."""
+    import time
+
+    from equivsys.datafile import read_csv
+
+    out = {}
+    for width in WIDTHS:
+        path = tmpd / f"wide_{width}.csv"
+        path.write_text(",".join(f"c{i}" for i in range(width)) + "\n"
+                        + ",".join("1" * width) + "\n")
+        best = float("inf")
+        for _ in range(ROUNDS):
+            t0 = time.thread_time()
+            read_csv(path)
+            best = min(best, time.thread_time() - t0)
+        out[f"{width}_columns_cpu"] = best
+    return out
 
 
 def _store(key: str, value) -> None:

@@ -257,7 +257,8 @@ def _parse(p: Path, lines: Iterator[tuple[int, str]],
     wanted = list(names) if columns is None else list(
         dict.fromkeys(resolve_column(str(p), c, names) for c in columns))
     values = {name: array.array("d") for name in wanted}  # 8 bytes a value, no object each
-    parse = [(name, names.index(name), values[name].append) for name in wanted]
+    index = {name: k for k, name in enumerate(names)}  # names are distinct (checked above)
+    parse = [(name, index[name], values[name].append) for name in wanted]
     width = len(names)
     rows = 0
     for i, ln in lines:
