@@ -41,6 +41,68 @@ class DataFileError(ValueError):
     """A data file is missing, unreadable or malformed (one-line message)."""
 
 
+#: Characters of a field or a name shown in a message (the rest is counted, not shown).
+SHOWN_CHARS = 40
+#: Column names listed in a message (the rest are counted).
+SHOWN_NAMES = 10
+
+
+def _shown(text: str, quote: bool = True) -> str:
+    """``text`` for a one-line message, cut to :data:`SHOWN_CHARS` characters.
+
+    Parameters
+    ----------
+    text : str
+        A field or a column name of a record.
+    quote : bool
+        Quote it (its ``repr``); False for a field known to be a number's text.
+
+    Returns
+    -------
+    str
+        The text, or its first :data:`SHOWN_CHARS` characters followed by ``...`` and the
+        length.
+
+    Examples
+    --------
+    >>> _shown("abc"), _shown("1e999", quote=False)
+    ("'abc'", '1e999')
+    >>> _shown("x" * 100)
+    "'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx'... (100 characters)"
+    """
+    head = text[:SHOWN_CHARS]
+    head = repr(head) if quote else head
+    return head if len(text) <= SHOWN_CHARS else f"{head}... ({len(text)} characters)"
+
+
+def _shown_names(names: Sequence[str], quote: bool = False) -> str:
+    """Column names for a one-line message: at most :data:`SHOWN_NAMES`, then a count.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names.
+    quote : bool
+        Quote each name.
+
+    Returns
+    -------
+    str
+        The first :data:`SHOWN_NAMES` names (each as :func:`_shown` gives it), comma-separated,
+        and ``and K more`` when there are more.
+
+    Examples
+    --------
+    >>> _shown_names(["t", "u"]), _shown_names(["t", "u"], quote=True)
+    ('t, u', "'t', 'u'")
+    >>> _shown_names([f"c{i}" for i in range(12)])
+    'c0, c1, c2, c3, c4, c5, c6, c7, c8, c9 and 2 more'
+    """
+    head = ", ".join(_shown(n, quote) for n in names[:SHOWN_NAMES])
+    rest = len(names) - SHOWN_NAMES
+    return f"{head} and {rest} more" if rest > 0 else head
+
+
 def _base(name: str) -> str:
     head, sep, _ = name.partition(" [")
     return head.strip() if sep and name.endswith("]") else name
@@ -66,8 +128,8 @@ def resolve_column(path: str, name: str, names: Sequence[str]) -> str:
     Raises
     ------
     DataFileError
-        No such column (the message lists the available names), or more than one column with
-        that name and different units.
+        No such column (the message lists the available names, at most :data:`SHOWN_NAMES`
+        of them), or more than one column with that name and different units.
 
     Examples
     --------
@@ -80,9 +142,9 @@ def resolve_column(path: str, name: str, names: Sequence[str]) -> str:
     if len(hits) == 1:
         return hits[0]
     if hits:
-        raise DataFileError(f"{path}: column {name!r} is ambiguous: "
-                            f"{', '.join(repr(h) for h in hits)}; give the full name")
-    raise DataFileError(f"{path}: no column {name!r} (columns: {', '.join(names)})")
+        raise DataFileError(f"{path}: column {_shown(name)} is ambiguous: "
+                            f"{_shown_names(hits, quote=True)}; give the full name")
+    raise DataFileError(f"{path}: no column {_shown(name)} (columns: {_shown_names(names)})")
 
 
 @dataclass(frozen=True)
@@ -249,7 +311,7 @@ def _parse(p: Path, lines: Iterator[tuple[int, str]],
         if not name:
             raise DataFileError(f"{p}: line {hline}: column {k} has no name")
         if name in seen:  # one pass: a header of many columns is read in linear time
-            raise DataFileError(f"{p}: line {hline}: column name {name!r} appears twice")
+            raise DataFileError(f"{p}: line {hline}: column name {_shown(name)} appears twice")
         seen.add(name)
     if all(_is_number(n) for n in names):
         raise DataFileError(f"{p}: line {hline}: expected a header row of column names, got "
@@ -270,11 +332,11 @@ def _parse(p: Path, lines: Iterator[tuple[int, str]],
             try:
                 v = float(fields[k])
             except ValueError:
-                raise DataFileError(f"{p}: line {i}, column {name!r}: {fields[k]!r} is not a "
-                                    "number") from None
+                raise DataFileError(f"{p}: line {i}, column {_shown(name)}: "
+                                    f"{_shown(fields[k])} is not a number") from None
             if not math.isfinite(v):
-                raise DataFileError(f"{p}: line {i}, column {name!r}: {fields[k]} is not a "
-                                    "finite number")
+                raise DataFileError(f"{p}: line {i}, column {_shown(name)}: "
+                                    f"{_shown(fields[k], quote=False)} is not a finite number")
             append(v)
         rows += 1
     if rows == 0:
