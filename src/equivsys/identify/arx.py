@@ -100,14 +100,45 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
     >>> round(float(m.alpha[0]), 9), round(float(m.beta[0, 0, 0]), 9), m.dt
     (0.9, 0.4, 0.2)
     """
+    n, n_beta, delay = _orders(n, n_beta, direct, delay)
+    if dt is not None and not (isinstance(dt, int | float) and np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
+    Y, U = as_record(Y, U)
+    theta, q = _solve(Y, U, n, n_beta, direct, delay)
+    r, m = Y.shape[1], U.shape[1]
+    numer = theta[n:].reshape(r, q)
+    D = numer[:, :m] if direct else None
+    B = numer[:, (m if direct else 0):].reshape(r, n_beta, m).transpose(1, 0, 2)
+    return ArmaModel(theta[:n], B, dt=dt, direct=D, delay=delay)
+
+
+def _orders(n, n_beta, direct, delay) -> tuple[int, int, int]:
     n = positive_int(n, "n")
     n_beta = n if n_beta is None else positive_int(n_beta, "n_beta", 1, n)
     delay = positive_int(delay, "delay")
     if not isinstance(direct, bool | np.bool_):
         raise TypeError(f"direct: expected True or False, got {direct!r}")
-    if dt is not None and not (isinstance(dt, int | float) and np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
-    Y, U = as_record(Y, U)
+    return n, n_beta, delay
+
+
+#: Columns (and the right-hand side) whose largest magnitude lies outside
+#: ``[2^-SAFE_EXPONENT, 2^SAFE_EXPONENT]`` are divided by a power of two near it before their
+#: norm is taken: the sum of squares of a record of 10^300 overflowed (a norm of inf, every
+#: column scaled to 0, "rank 0"), one of 10^-300 underflowed. The others are divided by 1:
+#: their results are those of the plain column-scaled formula, bit for bit.
+SAFE_EXPONENT = 500
+
+
+def _pow2(x: np.ndarray) -> np.ndarray:
+    """1 where ``x`` is zero or within the safe range, else a power of two near ``x``."""
+    out_of_range = (x > 2.0 ** SAFE_EXPONENT) | ((x > 0) & (x < 2.0 ** -SAFE_EXPONENT))
+    return np.where(out_of_range, np.ldexp(1.0, np.frexp(x)[1]), 1.0)
+
+
+def _solve(Y: np.ndarray, U: np.ndarray, n: int, n_beta: int, direct: bool,
+           delay: int) -> tuple[np.ndarray, int]:
+    """theta of the stacked regression (see the module docstring) and q, the numerator
+    parameters per output; the excitation error and warning of :func:`fit_arx`."""
     N, r = Y.shape
     m = U.shape[1]
     k0 = max(n, delay + n_beta - 1)
@@ -133,10 +164,15 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
             A[sl, i - 1] = Y[k0 - i:N - i, l]
         A[sl, n + l * q:n + (l + 1) * q] = Phi_u
         b[sl] = Y[k0:, l]
-    scale = np.linalg.norm(A, axis=0)
-    scale[scale == 0.0] = 1.0
-    theta, _, rank, sv = np.linalg.lstsq(A / scale, b, rcond=None)
-    theta = theta / scale
+    # each column scaled to unit norm, its norm taken as pre * norm (a column of 10^307s
+    # has a norm beyond the float range); b by a power of two near its largest magnitude
+    pre = _pow2(np.max(np.abs(A), axis=0))
+    A = A / pre
+    norm = np.linalg.norm(A, axis=0)
+    norm[norm == 0.0] = 1.0
+    b_scale = float(_pow2(np.max(np.abs(b), initial=0.0)))
+    theta, _, rank, sv = np.linalg.lstsq(A / norm, b / b_scale, rcond=None)
+    theta = theta / norm * (b_scale / pre)
     if rank < n_par:
         cond = sv[0] / sv[-1] if sv[-1] > 0 else np.inf
         warnings.warn(
@@ -144,8 +180,5 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
             f"condition number {cond:.3g}): the input does not excite every lag (a constant "
             "input determines only the sum of the numerator matrices) or the order exceeds "
             "the system's; the minimum-norm solution is returned",
-            InsufficientExcitation, stacklevel=2)
-    numer = theta[n:].reshape(r, q)
-    D = numer[:, :m] if direct else None
-    B = numer[:, (m if direct else 0):].reshape(r, n_beta, m).transpose(1, 0, 2)
-    return ArmaModel(theta[:n], B, dt=dt, direct=D, delay=delay)
+            InsufficientExcitation, stacklevel=3)
+    return theta, q
