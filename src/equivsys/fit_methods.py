@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from equivsys.identify import IMLMS, LMS, RLS, fit_arx
+from equivsys.identify import IMLMS, LMS, RLS, check_excitation, fit_arx
 from equivsys.models import ArmaModel
 
 __all__ = ["METHODS", "NLMS_MU", "FitError", "DivergedError", "divergence_bound", "fit_model"]
@@ -141,6 +141,14 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
     FitError
         An option the method cannot use, or one missing; :class:`DivergedError` when a
         recursive identifier diverges.
+    equivsys.identify.ExcitationError
+        The input is zero on every equation's regressors, whatever the method
+        (:func:`~equivsys.identify.check_excitation`).
+
+    Warns
+    -----
+    equivsys.identify.InsufficientExcitation
+        The regression of eq 2.30 of this order is rank deficient, whatever the method.
 
     Examples
     --------
@@ -161,6 +169,21 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
     r, m = Y.shape[1], U.shape[1]
     if method == "arx":
         return fit_arx(Y, U, order, direct=direct, delay=delay, dt=dt)
+    if method == "imlms":
+        if known_model is None:
+            raise FitError("known_model: the imlms method needs the model whose modes it "
+                           "holds (a model.json)")
+        if order - known_model.n < 1:
+            raise FitError(f"order: {order} must exceed the known model's order "
+                           f"{known_model.n} for imlms (the incremental order is the "
+                           "difference)")
+        if known_model.dt is not None and dt is not None and \
+                not math.isclose(known_model.dt, dt):
+            raise FitError(f"known_model: sampled at dt = {known_model.dt} s, the record at "
+                           f"{dt} s")
+    # the recursive filters minimize the same equation error (eq 2.30) sample by sample: a
+    # record that leaves it undetermined is refused or noted as fit_arx would
+    check_excitation(Y, U, order)
     if method == "rls":
         f = RLS(order, m, r, dt=dt)
         f.run(Y, U)
@@ -175,16 +198,9 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
         lms.run(Y, U, history="none")
         _check_diverged(lms, method, bound)
         return lms.model
-    if known_model is None:
-        raise FitError("known_model: the imlms method needs the model whose modes it holds "
-                       "(a model.json)")
-    p = order - known_model.n
-    if p < 1:
-        raise FitError(f"order: {order} must exceed the known model's order {known_model.n} "
-                       "for imlms (the incremental order is the difference)")
-    if known_model.dt is not None and dt is not None and not math.isclose(known_model.dt, dt):
-        raise FitError(f"known_model: sampled at dt = {known_model.dt} s, the record at {dt} s")
-    im = IMLMS(known_model.alpha, p, m, r, step, step, warm_start=True, **scales)
+    assert known_model is not None  # checked above
+    im = IMLMS(known_model.alpha, order - known_model.n, m, r, step, step, warm_start=True,
+               **scales)
     im.run(Y, U, history="none")
     _check_diverged(im, method, bound)
     return im.model

@@ -4,10 +4,10 @@
 would otherwise pick (its own kernels, ``_rls_kernels``); ``run_batch`` advances many independent
 LMS/IMLMS filters together (SIMD across cases, threads across blocks); ``estimate_numerator`` is
 the batch numerator of eqs 2.52-2.63; ``fit_arx`` is the batch least-squares fit of the whole
-shared-denominator model.
+shared-denominator model (``check_excitation`` its excitation check alone).
 """
 
-from equivsys.identify.arx import fit_arx
+from equivsys.identify.arx import check_excitation, fit_arx
 from equivsys.identify.batch import BatchResult, run_batch
 from equivsys.identify.imlms import IMLMS
 from equivsys.identify.lms import LMS
@@ -27,6 +27,7 @@ __all__ = [
     "IMLMS",
     "RLS",
     "fit_arx",
+    "check_excitation",
     "History",
     "run_batch",
     "BatchResult",

@@ -27,7 +27,7 @@ from equivsys.identify.numerator import ExcitationError, InsufficientExcitation
 from equivsys.identify.regressor import as_real_array, positive_int
 from equivsys.models import ArmaModel
 
-__all__ = ["fit_arx"]
+__all__ = ["fit_arx", "check_excitation"]
 
 
 def as_record(Y, U) -> tuple[np.ndarray, np.ndarray]:
@@ -110,6 +110,57 @@ def fit_arx(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
     D = numer[:, :m] if direct else None
     B = numer[:, (m if direct else 0):].reshape(r, n_beta, m).transpose(1, 0, 2)
     return ArmaModel(theta[:n], B, dt=dt, direct=D, delay=delay)
+
+
+def check_excitation(Y, U, n: int, *, n_beta: int | None = None, direct: bool = False,
+                     delay: int = 1) -> None:
+    """The excitation check of :func:`fit_arx`, for a model fitted another way.
+
+    The recursive identifiers of chapter II minimize the same equation error (eq 2.30) as
+    :func:`fit_arx`: a record whose regression is rank deficient leaves their numerator as
+    undetermined as the batch one. This builds and solves that regression once, raising or
+    warning exactly as :func:`fit_arx` does, and discards the solution.
+
+    Parameters
+    ----------
+    Y : array_like, shape (N, r)
+        Measured outputs (1-d for one output).
+    U : array_like, shape (N, m)
+        Inputs (1-d for one input).
+    n : int
+        Denominator order, >= 1.
+    n_beta : int, optional
+        Number of delayed numerator matrices, 1 <= n_beta <= n (default n).
+    direct : bool
+        The model has a direct term.
+    delay : int
+        Delay of the first numerator matrix, samples, >= 1.
+
+    Raises
+    ------
+    ValueError, TypeError, ExcitationError
+        As :func:`fit_arx`.
+
+    Warns
+    -----
+    InsufficientExcitation
+        As :func:`fit_arx`: the regression is rank deficient.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import numpy as np
+    >>> u = np.ones(200)  # constant: its two lags are one column
+    >>> y = np.random.default_rng(0).standard_normal(200)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     check_excitation(y, u, 2)
+    >>> "rank 3 of 4" in str(caught[0].message)
+    True
+    """
+    n, n_beta, delay = _orders(n, n_beta, direct, delay)
+    Y, U = as_record(Y, U)
+    _solve(Y, U, n, n_beta, direct, delay)
 
 
 def _orders(n, n_beta, direct, delay) -> tuple[int, int, int]:
