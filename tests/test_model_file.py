@@ -104,3 +104,63 @@ def test_a_model_file_cannot_ask_for_a_huge_delay():
                                              r"samples from 1 to"):
             ArmaModel.from_dict(dict(d, delay=bad))
     assert ArmaModel.from_dict(dict(d, delay=MAX_DELAY)).delay == MAX_DELAY
+
+
+def test_an_entry_not_of_a_model_file_is_refused_by_name():
+    """Found by an attacker: unknown keys were read without a word (a misspelt ``"dleay"``
+    left the delay at 1). Each is refused, naming it; the optional entries may be left out."""
+    from equivsys.models import FILE_KEYS
+
+    d = base()
+    assert set(d) == set(FILE_KEYS)
+    for key in ("dleay", "x" * 1000):
+        with pytest.raises(ValueError, match=r"^model\.(dleay|x{40}\.\.\. \(1000 characters\)):"
+                                             r" not an entry of a model file \(expected "
+                                             r"format, version, "):
+            ArmaModel.from_dict(dict(d, **{key: 1}))
+    minimal = {k: d[k] for k in ("format", "version", "alpha", "beta")}
+    m = ArmaModel.from_dict(minimal)
+    assert (m.domain, m.dt, m.delay, m.has_direct) == ("z", None, 1, False)
+
+
+def record(tmp_path):
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal(400)
+    y = np.zeros(400)
+    for k in range(2, 400):
+        y[k] = 1.4 * y[k - 1] - 0.45 * y[k - 2] + 0.4 * u[k - 1]
+    from equivsys.datafile import write_csv
+    return write_csv(tmp_path / "rec.csv", ["u", "y"], np.column_stack((u, y)))
+
+
+@pytest.mark.parametrize("change, entry", [
+    ({"domain": "s", "dt": None}, r"model\.domain: 's', but imlms holds the known modes in "
+                                  r"the z domain"),
+    ({"direct": [[0.2]]}, r"model\.direct: imlms identifies no direct term"),
+    ({"delay": 3}, r"model\.delay: 3, but imlms identifies a numerator of delay 1"),
+])
+def test_a_known_model_imlms_cannot_use_is_refused(tmp_path, change, entry):
+    """Found by an attacker: ``--known-model`` took an s-domain model's alpha as z-domain
+    modes and dropped a direct term or a delay, silently. IMLMS (eqs 2.69/2.73) holds only
+    the z-domain denominator of the known model, with a numerator of delay 1 and no direct
+    term: anything else is refused, naming the file and the entry."""
+    d = dict(ArmaModel([0.9], [0.4], dt=0.1).to_dict(), **change)
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(d))
+    p = record(tmp_path)
+    with pytest.raises(FitError, match=r"^known_model: .*model\.json: " + entry):
+        identify_file(p, ["u"], ["y"], 0.1, order=2, method="imlms", known_model=path,
+                      out=tmp_path / "fit")
+    assert not (tmp_path / "fit").exists()
+    with pytest.raises(FitError, match=r"^known_model: " + entry):  # the model itself
+        identify_file(p, ["u"], ["y"], 0.1, order=2, method="imlms",
+                      known_model=ArmaModel.from_dict(d), out=tmp_path / "fit")
+    assert not (tmp_path / "fit").exists()
+
+
+def test_a_usable_known_model_is_still_accepted(tmp_path):
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps(ArmaModel([0.9], [0.4], dt=0.1).to_dict()))
+    res = identify_file(record(tmp_path), ["u"], ["y"], 0.1, order=2, method="imlms",
+                        known_model=path, out=tmp_path / "fit")
+    assert 0.9 in np.round(np.sort(res.model.poles().real), 9)

@@ -38,6 +38,7 @@ from equivsys.fit_methods import (
     FitError,
     divergence_bound,
     fit_model,
+    known_model_problem,
 )
 from equivsys.identify import InsufficientExcitation
 from equivsys.io import atomic_write_bytes, atomic_write_json, atomic_write_text
@@ -137,7 +138,8 @@ def identify_file(path: str | os.PathLike, inputs: Sequence[str], outputs: Seque
     split : float
         Fraction of the record used for estimation; the rest is held out, in (0, 1).
     known_model : path-like or ArmaModel, optional
-        imlms: a ``model.json`` (or model) whose denominator is held fixed.
+        imlms: a ``model.json`` (or model) whose denominator is held fixed: z domain, no
+        direct term, delay 1 (else an error naming the file and the entry).
     mu : float, optional
         LMS/IMLMS/NLMS step size (defaults as in :func:`fit_model`).
     max_order : int
@@ -336,6 +338,10 @@ def _read_model(path: str | os.PathLike) -> ArmaModel:
         raise FitError(f"known_model: {p}: not a model file ({str(exc).splitlines()[0]})") \
             from None
     try:
-        return ArmaModel.from_dict(d)
+        model = ArmaModel.from_dict(d)
     except ValueError as exc:
         raise FitError(f"known_model: {p}: {exc}") from None
+    problem = known_model_problem(model)
+    if problem:
+        raise FitError(f"known_model: {p}: {problem}")
+    return model

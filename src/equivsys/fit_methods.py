@@ -16,7 +16,8 @@ import numpy as np
 from equivsys.identify import IMLMS, LMS, RLS, check_excitation, fit_arx
 from equivsys.models import ArmaModel
 
-__all__ = ["METHODS", "NLMS_MU", "FitError", "DivergedError", "divergence_bound", "fit_model"]
+__all__ = ["METHODS", "NLMS_MU", "FitError", "DivergedError", "divergence_bound", "fit_model",
+           "known_model_problem"]
 
 METHODS = ("arx", "rls", "lms", "nlms", "imlms")
 #: Default step size of the normalized LMS (``--method nlms``): the step is divided by
@@ -125,7 +126,8 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
         LMS/IMLMS step size (default .005, the chapter III value); nlms: the fraction of the
         normalized step, 0 < mu <= 1 (default :data:`NLMS_MU` = .1).
     known_model : ArmaModel, optional
-        imlms: the model whose denominator is held fixed.
+        imlms: the model whose denominator is held fixed (z domain, no direct term, delay 1:
+        :func:`known_model_problem`).
     direct : bool
         arx only: fit a direct term.
     delay : int
@@ -173,6 +175,9 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
         if known_model is None:
             raise FitError("known_model: the imlms method needs the model whose modes it "
                            "holds (a model.json)")
+        problem = known_model_problem(known_model)
+        if problem:
+            raise FitError(f"known_model: {problem}")
         if order - known_model.n < 1:
             raise FitError(f"order: {order} must exceed the known model's order "
                            f"{known_model.n} for imlms (the incremental order is the "
@@ -204,6 +209,43 @@ def fit_model(method: str, Y: np.ndarray, U: np.ndarray, order: int, *,
     im.run(Y, U, history="none")
     _check_diverged(im, method, bound)
     return im.model
+
+
+def known_model_problem(model: ArmaModel) -> str | None:
+    """Why a model cannot be the known model of the imlms method, or None.
+
+    IMLMS (eqs 2.69/2.73) holds the known model's denominator ``alpha`` fixed as z-domain
+    modes and identifies an incremental denominator and a whole numerator of unit delay with
+    no direct term; nothing else of the known model is used. A model of the s domain (its
+    ``alpha`` are no z-domain modes), with a direct term or with a delay other than 1 (a
+    structure the identified model cannot have) would be used wrongly or in part, silently.
+
+    Parameters
+    ----------
+    model : ArmaModel
+        The candidate known model.
+
+    Returns
+    -------
+    str or None
+        The reason, starting with the entry of the model file (``"model.domain: ..."``).
+
+    Examples
+    --------
+    >>> known_model_problem(ArmaModel([0.9], [0.4], dt=0.1)) is None
+    True
+    >>> known_model_problem(ArmaModel([-2.0], [1.0], domain="s"))
+    "model.domain: 's', but imlms holds the known modes in the z domain"
+    """
+    if model.domain != "z":
+        return f"model.domain: {model.domain!r}, but imlms holds the known modes in the z domain"
+    if model.has_direct:
+        return ("model.direct: imlms identifies no direct term, so the known model's would "
+                "be dropped; give a model without one")
+    if model.delay != 1:
+        return (f"model.delay: {model.delay}, but imlms identifies a numerator of delay 1; "
+                "give a model of delay 1")
+    return None
 
 
 def _check_diverged(f: LMS | IMLMS, method: str, bound: float) -> None:

@@ -50,6 +50,7 @@ __all__ = [
     "combine_denominators",
     "parameter_error",
     "MAX_DELAY",
+    "FILE_KEYS",
 ]
 
 #: Largest input delay of an :class:`ArmaModel`, in samples (its proper form stores
@@ -96,6 +97,9 @@ def _finite_array(value, name: str, ndim: int | None = None, dtype=float) -> np.
 
 #: The nested lists of a model file (:meth:`ArmaModel.to_dict`): entry to its axes.
 _FILE_LAYOUT = {"alpha": ("n",), "beta": ("n_beta", "r", "m"), "direct": ("r", "m")}
+#: The entries of a model file (:meth:`ArmaModel.to_dict`); ``domain``, ``dt``, ``delay`` and
+#: ``direct`` may be left out (z, unknown, 1, none).
+FILE_KEYS = ("format", "version", "domain", "dt", "delay", "alpha", "beta", "direct")
 
 
 def _json_type(v: object) -> str:
@@ -484,7 +488,8 @@ class ArmaModel:
             string``). ``alpha`` is a list of n numbers, ``beta`` three levels of lists
             (n_beta x r x m), ``direct`` two (r x m) or null, ``dt`` a positive number or
             null, ``delay`` and ``version`` integers: a string, a boolean, NaN, an infinity or
-            a list of the wrong depth is refused.
+            a list of the wrong depth is refused, and so is an entry not in
+            :data:`FILE_KEYS` (``domain``, ``dt``, ``delay`` and ``direct`` may be left out).
 
         Examples
         --------
@@ -494,6 +499,12 @@ class ArmaModel:
         """
         if not isinstance(d, dict):
             raise ValueError(f"model: expected a table (dict), got {type(d).__name__}")
+        unknown = [k for k in d if k not in FILE_KEYS]
+        if unknown:
+            key = unknown[0] if isinstance(unknown[0], str) else repr(unknown[0])
+            key = key if len(key) <= 40 else f"{key[:40]}... ({len(key)} characters)"
+            raise ValueError(f"model.{key}: not an entry of a model file (expected "
+                             f"{', '.join(FILE_KEYS)})")
         if d.get("format") != "equivsys-arma":
             raise ValueError(f"model.format: expected 'equivsys-arma', got {d.get('format')!r}")
         version = d.get("version")
