@@ -26,6 +26,9 @@ C. the plain-LMS columns at the same settings: scalar step grid x the Appendix I
    prescribes for a restart).
 C2. the kept LMS setting: from the rigid body at the kept weights, one scalar step pair for both
    orders, chosen on the +/-10 % plateau by the squared deviation.
+E. why the IMLMS-built loop fails at high rho_C (research/_table_6_1_accuracy.py): the
+   sensitivity of the exact design to modal errors, the install checks, rho_C scheduled, a
+   finer stage-step grid with the modal errors measured, the batch-LS numerator.
 D. the joint score of every column for the candidates, and the conflict table: for the
    columns outside .03, how far each setting is from the band of the other columns.
 
@@ -36,6 +39,7 @@ Usage::
     .venv/bin/python research/recalibrate_table_6_1.py --stage C --cand 300,1000,25
     .venv/bin/python research/recalibrate_table_6_1.py --stage B3       # alpha_2 adapted
     .venv/bin/python research/recalibrate_table_6_1.py --stage C2       # the kept LMS setting
+    .venv/bin/python research/recalibrate_table_6_1.py --stage E        # high rho_C diagnosis
 
 (about 15 minutes with two workers; ``--quick`` uses the coarse grids only). Not run by the
 tests.
@@ -50,6 +54,7 @@ import multiprocessing as mp
 import warnings
 
 import numpy as np
+from _table_6_1_accuracy import stage_e
 
 from equivsys.scenarios import load_scenario, run_scenario
 from equivsys.scenarios.loader import validate
@@ -313,7 +318,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="coarse grids only")
     ap.add_argument("--top", type=int, default=4, help="exact settings carried to stage B")
-    ap.add_argument("--stage", choices=("all", "B2", "B3", "C", "C2"), default="all",
+    ap.add_argument("--stage", choices=("all", "B2", "B3", "C", "C2", "E"), default="all",
                     help="all stages, or only B2 / C (at the --cand settings) / C2")
     ap.add_argument("--rho", type=float, nargs="*", help="rho_C values for --stage B2")
     ap.add_argument("--rho-k", type=float, nargs="*", help="rho_K values for --stage B2")
@@ -330,6 +335,9 @@ def main():
         return
     if args.stage == "C2":
         lms_plateau()
+        return
+    if args.stage == "E":
+        stage_e(pool, args.quick)
         return
     if args.stage == "C":
         cands = [tuple(float(v) for v in c.split(",")) + ("2y_amp",) for c in args.cand]
