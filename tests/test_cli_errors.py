@@ -214,3 +214,33 @@ def test_progress_bar_rate_counts_only_new_work():
     bar(90, 100)
     bar(95, 100)
     assert "5 cases/s  ETA 0:01" in buf.getvalue()
+
+
+def test_the_verdict_lines_say_what_the_answer_means(tmp_path):
+    """Found by a new user: "loop stable NO   the record did not diverge (...)" contradicted
+    itself, and the final-loop line did not say it judges the plant before any scheduled
+    fault. Each verdict's explanation now follows its answer: a loop without feedback on the
+    open-loop unstable helicopter diverges and says why."""
+    import copy
+
+    from equivsys.cli.console import _Console
+    from equivsys.cli.run import _run_summary
+    from equivsys.scenarios import load_scenario, run_scenario, validate
+
+    def summary(data):
+        buf = io.StringIO()
+        _run_summary(run_scenario(validate(data, "t")), tmp_path, 0.0,
+                     _Console(out=buf, err=io.StringIO()))
+        return {ln.strip().split("  ")[0]: ln for ln in buf.getvalue().splitlines()
+                if ln.strip().startswith(("loop stable", "final loop"))}
+
+    good = summary(copy.deepcopy(load_scenario("helicopter-failure-fixed").data))
+    assert " yes " in good["loop stable"] and "did not diverge" in good["loop stable"]
+    assert "the plant before any scheduled fault: all closed-loop poles" in good[
+        "final loop stable"]
+    d = copy.deepcopy(load_scenario("helicopter-failure-fixed").data)
+    d["compensator"]["C"] = [[0.0] * len(d["compensator"]["C"][0])]  # no feedback
+    bad = summary(d)
+    assert " NO " in bad["loop stable"] and "the record diverged: " in bad["loop stable"]
+    assert "did not diverge" not in bad["loop stable"]
+    assert "on or outside the unit circle" in bad["final loop stable"]

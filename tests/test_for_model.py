@@ -395,3 +395,14 @@ def test_oscillator_tracks_as_well_after_the_actuator_failure(seed):
 
 def test_without_adaptation_the_oscillator_does_not():
     assert oscillator_ratio(1, adapt=False) > 1.5
+
+
+def test_an_unknown_design_key_is_refused():
+    """Found by a new user: ``design={'rho_c': 10}`` (a typo of rho_regulator) was accepted and
+    ignored, while a typo in ``supervisor=`` is refused; the design keys are checked too."""
+    G = control.tf([4.0], [1.0, 0.08, 4.0])
+    with pytest.raises(ValueError, match=r"design: unknown keys \['rho_c'\]; expected some of "
+                                         r"\['rho_filter', 'rho_regulator'"):
+        AdaptiveController.for_model(G, 0.05, y_amp=1.0, design={"rho_c": 10})
+    ctl = AdaptiveController.for_model(G, 0.05, y_amp=1.0, design={"rho_regulator": 10.0})
+    assert ctl.design["rho_regulator"] == 10.0

@@ -15,7 +15,9 @@ vendor, or identified as in tutorial 1). We
 5. see what the output weight trades: tighter tracking against a larger input;
 6. read a compensator back from python-control (``Compensator.from_control``).
 
-Run it with ``python docs/tutorials/02_lqg_with_python_control.py``. Figures go to the
+Run it with ``python docs/tutorials/02_lqg_with_python_control.py`` (it needs
+python-control: ``pip install -e '.[interop]'``; the ``[dev]`` install of ``make test`` has
+it). Figures go to the
 folder named by the environment variable ``EQUIVSYS_TUTORIAL_OUT`` (default: ``_out`` next
 to this file).
 """

@@ -16,7 +16,9 @@ command amplitude. We
 5. draw the figures;
 6. use ``known_modes`` for a model with a mode you do not trust.
 
-Run it with ``python docs/tutorials/03_controller_for_your_model.py``. Figures go to the folder
+Run it with ``python docs/tutorials/03_controller_for_your_model.py`` (it needs
+python-control: ``pip install -e '.[interop]'``; the ``[dev]`` install of ``make test`` has
+it). Figures go to the folder
 named by the environment variable ``EQUIVSYS_TUTORIAL_OUT`` (default: ``_out`` next to this
 file).
 """

@@ -76,3 +76,21 @@ def test_config_refuses_a_bad_interval(value, match):
 def test_decision_ticks_refuses_a_bad_period():
     with pytest.raises(ValueError, match=r"^dt: expected a positive sample period"):
         SupervisorConfig().decision_ticks(0.0)
+
+
+def test_a_directly_built_controller_refuses_a_decision_interval_below_a_sample():
+    """Found by an attacker: AdaptiveController(...) built directly (not from a scenario or
+    for_model) clamped a decision interval of 1e-9 s to every sample, and one of 1e18 s raised
+    an OverflowError naming nothing; both are refused by name, like the other paths."""
+    import dataclasses
+
+    from equivsys.controller import AdaptiveController
+    from equivsys.scenarios import build_controller, load_scenario
+
+    b = build_controller(load_scenario("spacecraft-model-building"))
+    for bad, match in ((1e-9, "at least one sample period"), (1e18, "at most")):
+        cfg = dataclasses.replace(b.cfg, decision_interval_s=bad)
+        with pytest.raises(ValueError, match=rf"supervisor\.decision_interval_s: expected {match}"):
+            AdaptiveController(b.model, b.compensator, b.identifier, cfg, b.design, b.dt, 0.5,
+                               update=b.update_kind, numerator=b.numerator,
+                               imlms_options=b.imlms_options)

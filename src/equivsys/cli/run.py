@@ -30,11 +30,18 @@ _EXPLAINED = {
     "ep": ("e_p [%]", "parameter error against the exact ZOH model (eq 3.7); 0 is exact"),
     "sigma_c": ("sigma_c [–]", "command-following error RMS(y_com - y) / "
                 "{sigma_c_normalization} (eq 5.34); 0 is perfect"),
-    "closed_loop_stable": ("loop stable", "the record did not diverge (no loss of control, |y| "
-                           "within y_limit, no growing tracking error at the end)"),
-    "final_loop_stable": ("final loop stable", "the last compensator with the plant: all "
-                          "closed-loop poles inside the unit circle (largest |z| = "
-                          "{closed_loop_max_abs_z:.4f})"),
+    "closed_loop_stable": ("loop stable", ("the record did not diverge (no loss of control, "
+                                           "|y| within y_limit, no growing tracking error at "
+                                           "the end)",
+                                           "the record diverged: {divergence}")),
+    "final_loop_stable": ("final loop stable", ("the last compensator with the plant before "
+                                                "any scheduled fault: all closed-loop poles "
+                                                "inside the unit circle (largest |z| = "
+                                                "{closed_loop_max_abs_z:.4f})",
+                                                "the last compensator with the plant before "
+                                                "any scheduled fault: a closed-loop pole on or "
+                                                "outside the unit circle (largest |z| = "
+                                                "{closed_loop_max_abs_z:.4f})")),
     "changes": ("changes", "compensators the supervisor installed (figs V-3, V-4)"),
     "final_order": ("final order", "states of the model the last compensator was designed on"),
 }
@@ -108,6 +115,8 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console,
         v = m[key]
         text = ("yes" if v else "NO") if isinstance(v, bool) else (
             f"{v:.4g}" if isinstance(v, float) else str(v))
+        if isinstance(what, tuple):  # a verdict: its explanation depends on the answer
+            what = what[0] if v else what[1]
         try:
             norm = {"2y_amp": "(2 y_amp)"}.get(str(m.get("sigma_c_normalization")),
                                                m.get("sigma_c_normalization"))

@@ -178,6 +178,7 @@ class AdaptiveController:
             raise ValueError(f"y_amp: expected the command amplitude, a positive number, got "
                              f"{y_amp!r}")
         check_parts(model, compensator, identifier, update)
+        ticks = supervisor.decision_ticks(dt)  # a whole number of samples, >= 1 (or an error)
         limits = default_limits(supervisor.u_limit, supervisor.y_limit, supervisor.loss_limit,
                                 supervisor.protect, float(y_amp), compensator.Phi,
                                 compensator.Gamma, compensator.H, compensator.F)
@@ -197,7 +198,6 @@ class AdaptiveController:
         self.events: list[dict] = []
         self.rho = float(self.design.get("rho_regulator", 1.0))
         self.Q = None if self.design.get("Q") is None else np.asarray(self.design["Q"], float)
-        ticks = max(1, int(round(self.cfg.decision_interval_s / dt)))
         self._every = ticks
         nw = identifier.p + identifier.n_beta * r * m
         self._conv = ConvergenceMonitor(max(1, int(round(self.cfg.convergence_window_s

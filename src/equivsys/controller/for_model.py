@@ -109,6 +109,11 @@ MERIT = "2y_amp"
 _IDENTIFIERS = ("imlms", "lms")
 
 
+#: The keys of ``design`` :func:`plan_for_model` accepts (the weights it derives, and the
+#: set-point rule of :func:`~equivsys.design.design_compensator`).
+DESIGN_KEYS = ("rho_filter", "rho_regulator", "Q", "Qu", "setpoint")
+
+
 @dataclass
 class ForModelPlan:
     """Every part of the controller :func:`plan_for_model` derived, and the numbers behind it.
@@ -361,6 +366,9 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     for name, table in (("supervisor", supervisor), ("design", design)):
         if table is not None and not isinstance(table, dict):
             raise TypeError(f"{name}: expected a dict of settings, got {type(table).__name__}")
+    bad = sorted(set(design or {}) - set(DESIGN_KEYS), key=str)
+    if bad:
+        raise ValueError(f"design: unknown keys {bad}; expected some of {list(DESIGN_KEYS)}")
     d = discrete_model(model, dt)
     cmd = None if command is None else as_command(command, d.H.shape[0])
     blocks, modes = modal_form(d)

@@ -432,7 +432,8 @@ SCHEMA: dict[str, Key | Table] = {
             "classify_noise": Key("bool", doc="uncontrollable added modes are sensor noise"),
             "failure_at_s": Key("float", doc="time a failure is flagged (negative: none)"),
             "start_s": Key("float", nonneg=True, doc="no decision before this time"),
-            "protect": Key("bool", doc="protective rules of section V-E.3 (opt-in)"),
+            "protect": Key("bool", doc="protective rules of section V-E.3 (on by default; the "
+                                        "thesis reproductions switch them off)"),
             "u_limit": Key("float", positive=True, doc="control magnitude = saturation"),
             "y_limit": Key("float", positive=True, doc="output magnitude: compensator off"),
             "loss_limit": Key("float", positive=True, doc="output magnitude: loss of control"),

@@ -54,6 +54,11 @@ INSTALL_CHECKS_OFF = {"validate_ratio": 1e9, "min_updates_per_parameter": 0.0,
                       "current_tol": 1e9, "probation_s": 0.0}
 
 
+#: Most samples between two decision instants (a run of 10^9 samples decides at least once;
+#: the controller's counters are 64-bit integers).
+MAX_DECISION_TICKS = 1_000_000_000
+
+
 @register("supervisor-config")
 @dataclass
 class SupervisorConfig:
@@ -249,7 +254,8 @@ class SupervisorConfig:
         Raises
         ------
         ValueError
-            An interval that rounds to no sample (below half a sample period), naming
+            An interval that rounds to no sample (half a sample period or less: halves
+            round to even), or of more than :data:`MAX_DECISION_TICKS` samples, naming
             ``supervisor.decision_interval_s``; a bad ``dt``.
 
         Examples
@@ -266,6 +272,10 @@ the interval is rounded to whole samples) or 0 (every sample), got 1e-09
                 math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
         interval = float(self.decision_interval_s)
+        if interval / dt > MAX_DECISION_TICKS:
+            raise ValueError(f"supervisor.decision_interval_s: expected at most "
+                             f"{MAX_DECISION_TICKS:g} sample periods ({MAX_DECISION_TICKS * dt:g} "
+                             f"s), got {self.decision_interval_s!r}")
         ticks = int(round(interval / dt))
         if interval > 0 and ticks < 1:
             raise ValueError(f"supervisor.decision_interval_s: expected at least one sample "
