@@ -1,5 +1,8 @@
 """Construction checks: the parts handed to an adaptive controller must belong together.
 
+:func:`check_arguments` checks every argument of the constructor (types, sizes, the sample
+period and the command amplitude), then :func:`check_parts` whether the parts fit.
+
 The model update the supervisor makes (section V-E) fixes what the identifier may estimate:
 
 * ``"gamma"`` (section VI-A) holds the design model's denominator and re-estimates Gamma
@@ -18,9 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS
+from equivsys.supervise.config import SupervisorConfig
 
-__all__ = ["check_parts"]
+__all__ = ["check_arguments", "check_parts"]
 
 
 def _close(a, b) -> bool:
@@ -87,3 +92,77 @@ def check_parts(model, compensator, identifier, update: str) -> None:
         if not _close(identifier.known_alpha, model.alpha()):
             raise ValueError("identifier: its known denominator is not the model's (update "
                              "'increment' adds modes over the design model)")
+
+
+def check_arguments(model, compensator, identifier, supervisor, dt, y_amp, update: str,
+                    numerator: str) -> float:
+    """Check the constructor's arguments; raise naming the first that is wrong.
+
+    Parameters
+    ----------
+    model : ModalModel
+        The design model.
+    compensator : Compensator
+        The initial compensator.
+    identifier : LMS or IMLMS
+        The recursive identifier.
+    supervisor : SupervisorConfig
+        The supervisor's settings.
+    dt : float
+        Sample period, s (positive, finite).
+    y_amp : float
+        Command amplitude (a positive number).
+    update : {"gamma", "increment", "realize"}
+        The supervisor's model update.
+    numerator : {"adaptive", "batch-ls"}
+        Where the numerator comes from.
+
+    Returns
+    -------
+    float
+        ``dt`` as a float.
+
+    Raises
+    ------
+    TypeError, ValueError
+        With the argument's name and what was expected.
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import build_controller, load_scenario
+    >>> ctl = build_controller(load_scenario("helicopter-failure"))
+    >>> check_arguments(ctl.model, ctl.compensator, ctl.identifier, ctl.cfg, 0.05, 1.0,
+    ...                 "gamma", "adaptive")
+    0.05
+    >>> check_arguments(ctl.model, ctl.compensator, ctl.identifier, ctl.cfg, -1, 1.0,
+    ...                 "gamma", "adaptive")
+    Traceback (most recent call last):
+    ...
+    ValueError: dt: expected a positive sample period in seconds, got -1.0
+    """
+    if update not in ("gamma", "increment", "realize"):
+        raise ValueError(f"update: expected gamma, increment or realize, got {update!r}")
+    if numerator not in ("adaptive", "batch-ls"):
+        raise ValueError(f"numerator: expected adaptive or batch-ls, got {numerator!r}")
+    if not isinstance(identifier, LMS | IMLMS):
+        raise TypeError(f"identifier: expected an LMS or IMLMS filter, got "
+                        f"{type(identifier).__name__}")
+    if not isinstance(compensator, Compensator):
+        raise TypeError(f"compensator: expected a Compensator, got "
+                        f"{type(compensator).__name__}")
+    if not isinstance(supervisor, SupervisorConfig):
+        raise TypeError(f"supervisor: expected a SupervisorConfig, got "
+                        f"{type(supervisor).__name__}")
+    dt = float(dt)
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
+    m, r = compensator.m, compensator.r
+    if (identifier.m, identifier.r) != (m, r):
+        raise ValueError(f"identifier: has {identifier.m} inputs and {identifier.r} "
+                         f"outputs, the compensator {m} and {r}")
+    if isinstance(y_amp, bool) or not isinstance(y_amp, int | float | np.floating) or \
+            not (np.isfinite(y_amp) and y_amp > 0):
+        raise ValueError(f"y_amp: expected the command amplitude, a positive number, got "
+                         f"{y_amp!r}")
+    check_parts(model, compensator, identifier, update)
+    return dt

@@ -9,31 +9,17 @@ The controller knows no simulator: a plant reaches it only as measurements ``y(k
 simulator's loop and a real rig drive the same :meth:`AdaptiveController.step`. Every sample
 runs one compiled function, :func:`~equivsys.controller.step.adaptive_step`, on the arrays of
 :attr:`~AdaptiveController.compiled_state`; the simulator's compiled loop calls that same
-function. Python does only what acts: the events' text, the model updates and redesigns
-(:mod:`equivsys.supervise.updates`, the IMLMS stages of :mod:`equivsys.supervise.stages`), the
-protective actions and the known probe input's schedule (:mod:`equivsys.probe`).
+function. Python does only what acts: the events' text (:mod:`equivsys.controller.events`), the
+model updates and redesigns (:mod:`equivsys.controller.decisions`, the IMLMS stages of
+:mod:`equivsys.supervise.stages`), the protective actions, the fallback of an install on
+probation (:mod:`equivsys.controller.probation`) and the known probe input's schedule
+(:mod:`equivsys.controller.probing`).
 
 A non-finite measurement is not fed to the identifier: that sample's identification is skipped,
 the estimator runs on its own prediction, and the sample is counted and recorded as an event.
 When the estimator's prediction is non-finite too (the loop has diverged and the state
 overflowed), control ends: a ``loss-of-control`` event, zero control, and ``stopped`` set, on
 which the simulator ends the run (its record truncated).
-
-Model updates (``update``):
-
-* ``"gamma"`` (VI-A): the denominator is known and held; Gamma is re-estimated from the
-  identified numerator with Phi and H known (:func:`~equivsys.supervise.assembly.
-  gamma_from_numerator`), so the design weights stay in the original coordinates.
-* ``"increment"`` (VI-B, VI-C): IMLMS identifies one new mode over the current model's
-  denominator; the mode is split off by partial fractions, realized alone and appended as a
-  modal block (possibly classified as sensor noise).
-* ``"realize"`` (the LMS comparison of VI-B): the whole identified model is realized.
-
-Known probe input (``probe``, off by default): a deterministic excitation added to the
-compensator's control, pulses or doublets on one input at a time, alternating between the
-inputs, during a time window (:func:`~equivsys.probe.probe_schedule`). The applied control
-``u = u_comp + probe`` is what the Kalman estimator and the identifier see (section VI-B MIMO).
-Its start and stop are events in the run record.
 """
 
 from __future__ import annotations
@@ -46,49 +32,33 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from equivsys.controller import decisions
 from equivsys.controller import step as _k
-from equivsys.controller.consistency import check_parts
+from equivsys.controller.consistency import check_arguments
+from equivsys.controller.events import Episodes
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
-from equivsys.controller.limits import EXTREME_FACTOR, Limits, default_limits
+from equivsys.controller.limits import Limits, default_limits
 from equivsys.controller.probation import Probation, fallback_estimate
+from equivsys.controller.probing import ProbeInput
+from equivsys.controller.slots import flag_slot, float_slot, initial_slots, int_slot
+from equivsys.controller.trace import DecisionTrace
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.numerator import WindowState
-from equivsys.models import ArmaModel
-from equivsys.probe import probe_schedule, probe_value
+from equivsys.probe import probe_schedule
 from equivsys.state import Reader, load_state, register, save_state
 from equivsys.supervise import updates
-from equivsys.supervise.assembly import ModalModel, gamma_from_numerator
+from equivsys.supervise.assembly import ModalModel
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
-from equivsys.supervise.config import RULES, SupervisorConfig, SupervisorState
+from equivsys.supervise.config import RULES, SupervisorConfig
 from equivsys.supervise.merit import C as MERIT_C
 from equivsys.supervise.merit import MeritTracker, rms_value
 from equivsys.supervise.stages import next_stage
 
 __all__ = ["AdaptiveController"]
 
-#: Decision-tick rows the compiled step buffers before Python drains them into the trace.
-TRACE_BUFFER = 4096
-
 _CF, _CI = _k.CF, _k.CI
-_TRACE_KEYS = ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")
-
-
-def _flag(name):
-    i = _CI[name]
-    return property(lambda self: bool(self._ci[i]),
-                    lambda self, v: self._ci.__setitem__(i, int(bool(v))))
-
-
-def _int(name):
-    i = _CI[name]
-    return property(lambda self: int(self._ci[i]), lambda self, v: self._ci.__setitem__(i, v))
-
-
-def _float(name):
-    i = _CF[name]
-    return property(lambda self: float(self._cf[i]), lambda self, v: self._cf.__setitem__(i, v))
 
 
 @register("adaptive-controller", version=2)
@@ -116,7 +86,7 @@ class AdaptiveController:
     y_amp : float
         Command amplitude (sigma_c normalization).
     update : {"gamma", "increment", "realize"}
-        How a model update is formed (module docstring).
+        How a model update is formed (:mod:`equivsys.controller.decisions`).
     merit_normalization : str
         sigma_c divisor (:class:`~equivsys.supervise.merit.MeritTracker`).
     numerator : {"adaptive", "batch-ls"}
@@ -153,37 +123,12 @@ class AdaptiveController:
                  numerator: str = "adaptive", window: tuple[int, int] = (400, 1000),
                  imlms_options: dict[str, Any] | None = None,
                  probe: dict[str, Any] | None = None) -> None:
-        if update not in ("gamma", "increment", "realize"):
-            raise ValueError(f"update: expected gamma, increment or realize, got {update!r}")
-        if numerator not in ("adaptive", "batch-ls"):
-            raise ValueError(f"numerator: expected adaptive or batch-ls, got {numerator!r}")
-        if not isinstance(identifier, LMS | IMLMS):
-            raise TypeError(f"identifier: expected an LMS or IMLMS filter, got "
-                            f"{type(identifier).__name__}")
-        if not isinstance(compensator, Compensator):
-            raise TypeError(f"compensator: expected a Compensator, got "
-                            f"{type(compensator).__name__}")
-        if not isinstance(supervisor, SupervisorConfig):
-            raise TypeError(f"supervisor: expected a SupervisorConfig, got "
-                            f"{type(supervisor).__name__}")
-        dt = float(dt)
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt: expected a positive sample period in seconds, got {dt!r}")
+        dt = check_arguments(model, compensator, identifier, supervisor, dt, y_amp, update,
+                             numerator)
         m, r = compensator.m, compensator.r
-        if (identifier.m, identifier.r) != (m, r):
-            raise ValueError(f"identifier: has {identifier.m} inputs and {identifier.r} "
-                             f"outputs, the compensator {m} and {r}")
-        if isinstance(y_amp, bool) or not isinstance(y_amp, int | float | np.floating) or \
-                not (np.isfinite(y_amp) and y_amp > 0):
-            raise ValueError(f"y_amp: expected the command amplitude, a positive number, got "
-                             f"{y_amp!r}")
-        check_parts(model, compensator, identifier, update)
         limits = default_limits(supervisor.u_limit, supervisor.y_limit, supervisor.loss_limit,
                                 supervisor.protect, float(y_amp), compensator.Phi,
                                 compensator.Gamma, compensator.H, compensator.F)
-        self.probe = probe_schedule(probe, m, dt)
-        self._probe_on_py = False
-        self._probe_done = False
         self.model = model
         self.compensator = compensator
         self.identifier = identifier
@@ -216,43 +161,17 @@ class AdaptiveController:
         self._last_info: dict = {}
         self._y_ref: tuple | None = None  # (|y|, |u|) references kept after a fallback
         self._no_window: WindowState | None = None
-        self._cf = np.zeros(len(_CF))
-        self._ci = np.zeros(len(_CI), dtype=np.int64)
+        self._cf, self._ci = initial_slots(self.cfg, limits, dt, ticks)
         self._probation = Probation(self._cf, self._ci)  # the last install's (see _install)
+        self._episodes = Episodes(self._cf, self._ci)
         self._last_pred = np.zeros(r)
         self._probe_u = np.zeros(m)
-        cfg = self.cfg
-        cf = self._cf
-        for key, val in (("dt", dt), ("t_mod", cfg.start_s), ("sigma_i_prev", np.inf),
-                         ("failure_at", cfg.failure_at_s), ("wait_s", cfg.wait_s),
-                         ("rewait_s", cfg.rewait_s), ("goal", cfg.sigma_c_goal),
-                         ("max_changes", cfg.max_changes), ("sigma_i_max", cfg.sigma_i_max),
-                         ("sigma_lms_conv", cfg.sigma_lms_conv), ("g_i", cfg.g_i),
-                         ("n_max", cfg.n_max), ("u_limit", limits.u_limit),
-                         ("y_limit", limits.y_limit), ("loss_limit", limits.loss_limit),
-                         ("y_extreme", min(EXTREME_FACTOR * limits.loss_limit,
-                                           _k.Y_CEILING)),
-                         ("e_prev", np.inf)):
-            cf[_CF[key]] = val
-        ci = self._ci
-        ci[_CI["armed"]] = int(cfg.failure_at_s < 0)
-        ci[_CI["every"]] = ticks
-        ci[_CI["logic"]] = {"restructure": 0, "model-building": 1, "none": -1}[cfg.logic]
-        ci[_CI["use_convergence"]] = int(bool(cfg.use_convergence))
-        ci[_CI["protect"]] = int(bool(cfg.protect))
-        ci[_CI["loss_ticks"]] = max(1, round(cfg.loss_duration_s / dt))
-        ci[_CI["grow_windows"]] = cfg.growth_windows
+        self._probe = ProbeInput(probe_schedule(probe, m, dt), self._ci, self._probe_u)
         self._ybuf = np.zeros(r)
         self._ycbuf = np.zeros(r)
-        self._episode: dict | None = None  # the open skip-sample event
-        self._protect_episode: dict | None = None  # the last protect event
-        self._episode_start = 0
         # decision-tick history, bounded so that long runs keep flat memory
-        self._trace_rows: dict[str, deque] = {key: deque(maxlen=cfg.trace_limit)
-                                              for key in _TRACE_KEYS}
-        # drained blocks not yet moved into the deques (see _drain and trace)
-        self._trace_blocks: deque = deque()
-        self._trace_pending = 0
+        self._trace = DecisionTrace(self._ci, self.cfg.trace_limit)
+        self._state: _k.AdaptiveState | None = None
         self._sync()
 
     @classmethod
@@ -317,12 +236,9 @@ class AdaptiveController:
         """Rebuild :attr:`compiled_state` after a component changed (at decisions only)."""
         f, comp = self.identifier, self.compensator
         nw = f.p + f.n_beta * f.r * f.m
-        old = getattr(self, "_state", None)
-        if old is not None and old.trace_th.shape[1] != nw:
-            self._drain(old)
-        if old is None or old.trace_th.shape[1] != nw:
-            self._trace = (np.zeros(TRACE_BUFFER), np.zeros((TRACE_BUFFER, 3)),
-                           np.zeros((TRACE_BUFFER, nw)), np.zeros(nw))
+        if self._state is not None and self._state.trace_th.shape[1] != nw:
+            self._drain()  # the rows so far, before their buffers are replaced
+        tt, ts, tth, th = self._trace.buffers(nw)
         if self._conv.width != nw:
             self._conv.reset(width=nw)
         win = self._window
@@ -336,7 +252,6 @@ class AdaptiveController:
         else:
             ci[_CI["has_window"]] = 1
             wst = win.compiled_state
-        tt, ts, tth, th = self._trace
         self._state = _k.AdaptiveState(
             comp.compiled_state, f.compiled_state, self._ident0, self.merit.compiled_state,
             wst, self._conv.compiled_state, self._div.compiled_state, self._cf, self._ci,
@@ -344,6 +259,7 @@ class AdaptiveController:
             np.zeros(3))
         self._kernels = _k.kernels(self._state)
         self._holder = self._kernels.make_holder(self._state)
+
 
     @property
     def compiled_state(self) -> _k.AdaptiveState:
@@ -379,47 +295,33 @@ class AdaptiveController:
     #: loop hands it to :attr:`compiled_step`).
     accepts_nonfinite = True
 
-    k = _int("k")
-    skipped = _int("skipped")
-    changes = _int("changes")
-    stopped = _flag("stopped")
-    _armed = _flag("armed")
-    _modes_added = _int("modes_added")
-    _open_loop = _flag("open_loop")
-    _t_mod = _float("t_mod")
-    _sigma_i_prev = _float("sigma_i_prev")
-    _ymax = _float("ymax")
-    _umax = _float("umax")
+    k = int_slot("k")
+    skipped = int_slot("skipped")
+    changes = int_slot("changes")
+    stopped = flag_slot("stopped")
+    _armed = flag_slot("armed")
+    _modes_added = int_slot("modes_added")
+    _open_loop = flag_slot("open_loop")
+    _t_mod = float_slot("t_mod")
+    _sigma_i_prev = float_slot("sigma_i_prev")
+    _ymax = float_slot("ymax")
+    _umax = float_slot("umax")
+
 
     @property
     def trace(self) -> dict[str, deque]:
         """The decision-tick history: ``t``, ``sigma_c``, ``sigma_i``, ``sigma_lms``,
         ``theta`` (identifier parameters, ``n_alpha`` denominator entries first) and ``b11``
         (VI-A), the last ``trace_limit`` ticks."""
-        self._drain(self._state)
-        self._expand_trace()
-        return self._trace_rows
+        self._drain()
+        return self._trace.rows(self.design, self.dt)
 
-    def _expand_trace(self) -> None:
-        """Move the drained blocks into the trace's deques, computing the b11 column (a
-        matrix logarithm per row, so it waits until the trace is read) with each block's
-        model."""
-        blocks, self._trace_blocks = self._trace_blocks, deque()
-        self._trace_pending = 0
-        tr = self._trace_rows
-        for t, s, th, p, model in blocks:
-            n = t.shape[0]
-            tr["t"].extend(t.tolist())
-            tr["sigma_c"].extend(s[:, 0].tolist())
-            tr["sigma_i"].extend(s[:, 1].tolist())
-            tr["sigma_lms"].extend(s[:, 2].tolist())
-            tr["theta"].extend(th)
-            tr["n_alpha"].extend([p] * n)
-            if model is None:
-                tr["b11"].extend([np.nan] * n)
-            else:
-                mdl, shape = model
-                tr["b11"].extend(self._b11(row[p:].reshape(shape), mdl) for row in th)
+    def _drain(self) -> None:
+        """Keep the decision-tick rows the compiled step wrote, with the model they had."""
+        f = self.identifier
+        self._trace.drain(f.p, (self.model, (f.n_beta, f.r, f.m)) if self.update_kind == "gamma"
+                          else None)
+
 
     @property
     def last_prediction(self) -> np.ndarray | None:
@@ -536,10 +438,10 @@ class AdaptiveController:
         copy_signal(y_com, ycb, "y_com")
         copy_signal(y, yb, "y")
         u = np.empty(self.compensator.m)
-        if self.probe is not None and not self._probe_done and not self.stopped:
+        if self._probe.pending and not self.stopped:
             if not np.isfinite(ycb).all():  # before the probe's schedule moves on
                 raise ValueError(f"y_com: entries must be finite, got {ycb.tolist()}")
-            self._probe_sample(self.probe)
+            self._probe.sample(self.events, self.k, self.dt)
         status = self._kernels.entry(self._holder, yb, ycb, u, False)
         if status:
             u = self.after_step(status, yb, ycb, u)
@@ -575,42 +477,13 @@ class AdaptiveController:
         if not status & _k.PENDING:
             kk -= 1
         t = kk * self.dt
-        self._drain(self._state)  # the rows of the ticks so far, with the model they had
-        if status & _k.REINIT:
-            self.events.append({"t": t, "k": kk, "kind": "reinit-identifier",
-                                "rule": "non-finite identifier parameters"})
-        if status & _k.LOSS:
-            what = ("non-finite control with a finite measurement" if status & _k.BAD_U
-                    else "non-finite measurement and non-finite estimator state")
-            self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
-                                "rule": f"{what}: the loop has diverged"})
-        if status & _k.SKIP_END and self._episode is not None:
-            ev = self._episode  # the episode's event, completed
-            ev["count"] = self.skipped - self._episode_start
-            ev["k_last"] = kk - self._every
-            self._episode = None
-        if status & _k.SKIP_EVENT:
-            lim = float(self._cf[_CF["y_extreme"]])
-            what = ("non-finite measurement" if not np.all(np.isfinite(y)) else
-                    f"extreme measurement |y| = {float(np.max(np.abs(y))):.3g} > {lim:.3g}")
-            self._episode = {"t": t, "k": kk, "kind": "skip-sample", "rule": what,
-                             "count": 1, "k_last": kk}
-            self._episode_start = self.skipped - 1
-            self.events.append(self._episode)
-        if status & _k.LOSS_GROWTH:
-            self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
-                                "rule": f"the tracking error grew past twice its previous RMS "
-                                        f"and the command's RMS for {self.cfg.growth_windows} "
-                                        f"decision intervals in a row: the loop has diverged"})
-        if status & _k.LOSS_PROTECT:
-            ymax = float(np.max(np.abs(y)))
-            self.events.append({"t": t, "k": kk, "kind": "loss-of-control",
-                                "rule": f"|y| = {ymax:.3g} >= loss_limit "
-                                        f"{self.limits.loss_limit:.3g}"})
+        self._drain()  # the rows of the ticks so far, with the model they had
+        self._episodes.record(self.events, status, t, kk, y,
+                              growth_windows=self.cfg.growth_windows)
         if status & _k.PENDING:
             u = self._protect_action(t, kk, y, u)
             status |= int(self._kernels.entry(self._holder, self._ybuf, self._ycbuf, u, True))
-        self._drain(self._state)
+        self._drain()
         if status & _k.FLAGGED:
             self.events.append({"t": t, "k": kk, "kind": "failure-flagged",
                                 "rule": "failure detected (given)"})
@@ -621,42 +494,16 @@ class AdaptiveController:
             self._act(int(self._ci[_CI["code"]]), t, kk)
         return u
 
-    def _drain(self, st) -> None:
-        """Keep the decision-tick rows the compiled step wrote (one block per drain; only the
-        last ``trace_limit`` rows are kept)."""
-        n = int(self._ci[_CI["trace_n"]])
-        if n <= 0:
-            return
-        f = self.identifier
-        model = (self.model, (f.n_beta, f.r, f.m)) if self.update_kind == "gamma" else None
-        self._trace_blocks.append((st.trace_t[:n].copy(), st.trace_s[:n].copy(),
-                                   st.trace_th[:n].copy(), f.p, model))
-        self._trace_pending += n
-        limit = self._trace_rows["t"].maxlen
-        while limit is not None and \
-                self._trace_pending - self._trace_blocks[0][0].shape[0] >= limit:
-            self._trace_pending -= self._trace_blocks.popleft()[0].shape[0]
-        self._ci[_CI["trace_n"]] = 0
+    # -- known probe input (:mod:`equivsys.controller.probing`) ---------------------------------
+    @property
+    def probe(self) -> dict | None:
+        """The known probe input's schedule (:func:`~equivsys.probe.probe_schedule`), or None.
+        """
+        return self._probe.schedule
 
-    # -- known probe input --------------------------------------------------------------------
-    def _probe_sample(self, pr: dict) -> None:
-        t = self.k * self.dt
-        p = probe_value(pr, self.k)
-        on = p is not None
-        if on != self._probe_on_py:
-            if on:
-                rule = (f"probe schedule: {pr['shape']}s of {pr['pulse_s']:g} s every "
-                        f"{pr['period_s']:g} s, inputs in turn, amplitude "
-                        f"{np.round(pr['amplitude'], 6).tolist()}")
-            else:
-                rule = f"probe schedule: until_s = {pr['until_s']:g}"
-            self.events.append({"t": t, "k": self.k, "kind": "probe-start" if on
-                                else "probe-stop", "rule": rule})
-            self._probe_on_py = on
-            self._probe_done = not on
-        self._ci[_CI["probe_on"]] = int(on)
-        if on:
-            self._probe_u[:] = p
+    @probe.setter
+    def probe(self, value: dict | None) -> None:
+        self._probe.schedule = value
 
     def set_probe(self, probe: dict[str, Any] | None) -> None:
         """Replace (or, with None, switch off) the known probe input from the next sample.
@@ -687,15 +534,7 @@ class AdaptiveController:
         ValueError: probe.amplitude: expected a number >= 0, got -1.0
         """
         new = probe_schedule(probe, self.compensator.m, self.dt)
-        if self.probe is not None and self._probe_on_py:  # a running probe ends before k
-            self.events.append({"t": self.k * self.dt, "k": self.k, "kind": "probe-stop",
-                                "rule": "probe replaced" if new is not None
-                                else "probe switched off"})
-        self._probe_on_py = False
-        self._ci[_CI["probe_on"]] = 0
-        self.probe = new
-        # a schedule that has already ended never acts: it is finished at once
-        self._probe_done = new is not None and 0 <= new["until_k"] <= self.k
+        self._probe.replace(self.events, new, self.k, self.dt)
 
     @property
     def probe_finished(self) -> bool:
@@ -709,7 +548,7 @@ class AdaptiveController:
         >>> build_controller(load_scenario("spacecraft-model-building")).probe_finished
         True
         """
-        return self.probe is None or self._probe_done
+        return self._probe.finished
 
     # -- protective rules (section V-E.3) -------------------------------------------------------
     def _protect_action(self, t: float, kk: int, y, u) -> np.ndarray:
@@ -721,8 +560,7 @@ class AdaptiveController:
             self._fallback(t, kk, breach)
             return u
         self._probation.end()  # the protective rule replaces the compensator itself
-        rule = (f"control saturation |u| = {umax:.3g}" if umax >= self.limits.u_limit
-                else f"output |y| = {ymax:.3g} beyond y_limit")
+        rule = decisions.protect_rule(umax, ymax, self.limits.u_limit)
         if cfg.protect_action == "open-loop":
             self._open_loop = True
             action = "compensator off (open loop)"
@@ -742,32 +580,10 @@ class AdaptiveController:
         self._div.reset()
         self._t_mod = t
         self._sync()
-        action += ", identification restarted"
-        last = self._protect_episode
-        if last is not None and last["action"] == action and \
-                last["rule"].split(" ")[0] == rule.split(" ")[0] and \
-                kk - last["k_last"] <= self._every:
-            last["count"] += 1  # the same episode (within a decision interval): one event
-            last["k_last"] = kk
-        else:
-            self._protect_episode = {"t": t, "k": kk, "kind": "protect", "rule": rule,
-                                     "action": action, "count": 1, "k_last": kk}
-            self.events.append(self._protect_episode)
+        self._episodes.protect(self.events, t, kk, rule, action + ", identification restarted")
         return u
 
-    # -- supervisor -------------------------------------------------------------------------
-    def _batch(self) -> NumeratorWindow | None:
-        """The window when the numerator comes from batch least squares over it."""
-        if self.numerator == "batch-ls" and self._window is not None and self._window.ready:
-            return self._window
-        return None
-
-    def _beta(self, alpha_full, n_beta) -> np.ndarray:
-        win = self._batch()
-        if win is not None:
-            return win.estimate(alpha_full, n_beta)
-        return self.identifier.beta
-
+    # -- supervisor (:mod:`equivsys.controller.decisions`) -------------------------------------
     def _act(self, code: int, t: float, kk: int) -> None:
         """Carry out the decision ``code`` (an action other than none/wait) of sample kk."""
         action, rule = RULES[code]
@@ -777,16 +593,15 @@ class AdaptiveController:
         ev = {"t": t, "k": kk, "kind": action, "rule": rule, "sigma_c": vals["sigma_c"],
               "sigma_i": vals["sigma_i"], "sigma_lms": vals["sigma_lms"] / ys}
         if action == "reinit-identifier":
-            theta = np.concatenate([np.ravel(f.alpha), np.ravel(f.beta)])
-            blown = not np.all(np.isfinite(theta)) or np.max(np.abs(theta)) > self._div.theta_max
-            if self.cfg.protect and self.cfg.renormalize and blown:
-                ys = max(self._ymax, 1e-12)
-                us = max(self._umax, 1e-12)
+            scales = decisions.renormalization(f.alpha, f.beta, self._div.theta_max,
+                                               self._ymax, self._umax, self.cfg)
+            if scales is not None:
                 f.reset()
-                f.rescale(ys, us)
+                f.rescale(*scales)
                 self._ident0 = f.snapshot()
-                ev.update(kind="renormalize", rule=f"parameters blew up: y_scale = {ys:.3g}, "
-                                                   f"u_scale = {us:.3g}, identifier restarted")
+                ev.update(kind="renormalize", rule=f"parameters blew up: y_scale = "
+                                                   f"{scales[0]:.3g}, u_scale = {scales[1]:.3g}, "
+                                                   f"identifier restarted")
             f.restore(self._ident0)
             self.merit.reset_lms()  # judge the restarted filter on its own errors
             self._conv.reset()
@@ -794,13 +609,15 @@ class AdaptiveController:
             self._sync()
             self.events.append(ev)
             return
-        st = SupervisorState(t=t, t_mod=self._t_mod, sigma_c=vals["sigma_c"],
-                             sigma_i=vals["sigma_i"], sigma_i_prev=self._sigma_i_prev,
-                             sigma_lms=vals["sigma_lms"] / ys, converged=True, diverging=False,
-                             modes_added=self._modes_added, changes=self.changes,
-                             armed=self._armed)
+        self._last_info = {}
+        self._rho_prev = self.rho
         try:
-            new, model = self._new_compensator(action)
+            new = decisions.propose(
+                action, cfg=self.cfg, design=self.design, dt=self.dt,
+                update_kind=self.update_kind, compensator=self.compensator, model=self.model,
+                identifier=f, rho=self.rho, Q=self.Q, changes=self.changes,
+                window=self._window, numerator=self.numerator,
+                restart_updates=int(self._ident0.cnt[1]))
         except (ValueError, np.linalg.LinAlgError, ArithmeticError) as exc:
             ev.update(kind="rejected", rule=f"{action}: {exc}")
             self.events.append(ev)
@@ -809,82 +626,16 @@ class AdaptiveController:
         if new is None:
             self.events.append(ev)
             return
-        self._install(new, model, action, st)
+        self.rho, self._last_info = new.rho, new.info
+        self._install(new.compensator, new.model, action, t, vals["sigma_i"])
         ev.update(order=int(self.compensator.n),
                   poles=updates.poles_json(np.linalg.eigvals(self.compensator.Phi)),
                   regulator_poles=updates.poles_json(self.compensator.regulator_poles()))
         ev.update(dict(self._last_info))
         self.events.append(ev)
 
-    def _b11(self, beta, model=None) -> float:
-        """b_11 of the continuous input matrix of ``model`` (default the current one) with the
-        numerator ``beta``."""
-        if self.design.get("A_continuous") is None:
-            return float("nan")
-        Phi, _, H = (self.model if model is None else model).assemble()
-        G = gamma_from_numerator(Phi, H, beta)
-        return updates.continuous_b11(self.design, G, self.dt)
-
-    def _new_compensator(self, action: str):
-        """The compensator and design model of a decided update (:mod:`.supervise.updates`),
-        screened before it may be installed (:func:`~.supervise.updates.screen_update`)."""
-        self._last_info = {}
-        self._rho_prev = self.rho
-        cfg, f = self.cfg, self.identifier
-        if action == "redesign-regulator":
-            rho = self.rho * cfg.g_rho
-            Q = None if self.Q is None else self.Q * cfg.g_rho ** (self.changes + 1)
-            comp = updates.redesign_regulator(self.compensator, rho, self.design, Q=Q)
-            self._last_info = updates.screen_update(comp, self.model, cfg)
-            self.rho = rho  # only once the design has succeeded
-            return comp, None
-        batch = self._batch()
-        data = identified = None
-        if action == "update-model" and self.update_kind == "gamma":
-            known = self.model.alpha()
-            beta = self._beta(known, f.n_beta)
-            comp, model, info = updates.update_gamma(
-                self.model, beta, self.design, self.rho, cfg, Q=self.Q,
-                alpha=None if batch is not None else f.alpha)
-            data, identified = self._records(), ArmaModel(known, beta)
-        elif action == "update-model":  # whole-model realization
-            beta = self._beta(f.alpha, f.n_beta)
-            comp, model, info = updates.update_realize(f.alpha, beta, self.design, self.rho,
-                                                       cfg, self.dt)
-            identified = ArmaModel(f.alpha, beta)
-        elif action == "add-mode":
-            if not isinstance(f, IMLMS):
-                raise TypeError(f"add-mode: needs an IMLMS identifier, not {type(f).__name__}")
-            inc = updates.incremental_model(f, batch)
-            comp, model, info = updates.add_mode(self.model, f, batch, self.design, self.rho,
-                                                 cfg, incremental=inc)
-            data, identified = self._records(), inc[1]
-        elif action == "remove-mode":
-            comp, model, info = updates.remove_mode(self.model, self.design, self.rho)
-        else:
-            return None, None
-        if action == "remove-mode":
-            info.update(updates.screen_update(comp, model, cfg))
-        else:
-            # a numerator from the filter needs the filter's data; a batch-LS one its window's
-            n_par = int(np.count_nonzero(f.mu_alpha)) + \
-                int(np.count_nonzero(f.mu_beta)) * f.r * f.m
-            info.update(updates.screen_update(
-                comp, model, cfg, current=self.model, data=data, identified=identified,
-                updates=None if batch is not None else f.updates - int(self._ident0.cnt[1]),
-                parameters=n_par, keep_current=self.update_kind != "gamma",
-                gain_margin=self.update_kind != "realize"))
-        self._last_info = info
-        return comp, model
-
-    def _records(self):
-        """The recorded ``(Y, U)`` of the data window, oldest first (None without one)."""
-        if self._window is None or self._window.length == 0:
-            return None
-        return self._window.records()
-
-    def _install(self, new: Compensator, model: ModalModel | None, action: str,
-                 st: SupervisorState) -> None:
+    def _install(self, new: Compensator, model: ModalModel | None, action: str, t: float,
+                 sigma_i: float) -> None:
         old = self.compensator
         self._probation.end()  # a later install ends an earlier probation
         ms = self.merit.compiled_state
@@ -892,31 +643,24 @@ class AdaptiveController:
         sigma_i_prev = self._sigma_i_prev
         self._last_good, self._last_good_model = old, self.model
         self._open_loop = False
+        xh = decisions.install_estimate(old.xh, None if model is None else model.n, action,
+                                        self.update_kind)
+        if xh is not None:
+            new.reset(xh)
         if model is not None:
-            if model.n == old.n and action in ("update-model",) and self.update_kind == "gamma":
-                new.reset(old.xh)
-            elif model.n > old.n:  # blocks appended: keep the retained estimates
-                new.reset(np.concatenate([old.xh, np.zeros(model.n - old.n)]))
-            elif model.n < old.n:
-                new.reset(old.xh[: model.n])
             if action in ("add-mode", "remove-mode", "update-model"):
-                self._sigma_i_prev = st.sigma_i
+                self._sigma_i_prev = sigma_i
             self.model = model
-        else:
-            new.reset(old.xh)
         self.compensator = new
         self.changes += 1
-        self._t_mod = st.t
+        self._t_mod = t
         self.merit.reset()
         self._conv.reset()
-        if action == "add-mode":
-            self._modes_added += 1
-            self._restart_imlms()
-        elif action == "remove-mode":
-            self._modes_added -= 1
+        if action in ("add-mode", "remove-mode"):
+            self._modes_added += 1 if action == "add-mode" else -1
             self._restart_imlms()
         y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
-        self._probation.start(self.cfg, action, st.t, self.dt, loss_ref, sigma_i_prev,
+        self._probation.start(self.cfg, action, t, self.dt, loss_ref, sigma_i_prev,
                               self._rho_prev, y_ref, u_ref)
         self._sync()
 
@@ -929,8 +673,8 @@ class AdaptiveController:
         bad, good, model = self.compensator, self._last_good, self._last_good_model
         action = p.action
         seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
-        good.reset(fallback_estimate(bad.xh, model, self._records(), seg,
-                                     new_space=action == "update-model"
+        good.reset(fallback_estimate(bad.xh, model, decisions.window_records(self._window),
+                                     seg, new_space=action == "update-model"
                                      and self.update_kind == "realize"))
         self.compensator, self.model = good, model
         self._last_good, self._last_good_model = good, model
@@ -943,11 +687,8 @@ class AdaptiveController:
         self.merit.reset()
         self._conv.reset()
         self._div.reset()
-        if action == "add-mode":
-            self._modes_added -= 1
-            self._restart_imlms()
-        elif action == "remove-mode":
-            self._modes_added += 1
+        if action in ("add-mode", "remove-mode"):
+            self._modes_added += -1 if action == "add-mode" else 1
             self._restart_imlms()
         self._sync()
         self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
@@ -958,7 +699,7 @@ class AdaptiveController:
         f = self.identifier
         if not isinstance(f, IMLMS):
             return
-        self._drain(self._state)
+        self._drain()
         self.identifier = next_stage(f, self.model, self.imlms_options, self._modes_added,
                                      self.dt)
         self._ident0 = self.identifier.snapshot()

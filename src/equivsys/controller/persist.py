@@ -15,6 +15,7 @@ import numpy as np
 
 from equivsys.controller import step as _k
 from equivsys.controller.probation import ProbationRecord
+from equivsys.controller.trace import TRACE_KEYS
 from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.lms import LmsSnapshot
 from equivsys.probe import probe_schedule
@@ -44,6 +45,7 @@ def controller_state(ctl: Any) -> dict[str, Any]:
     snap = ctl._ident0
     conv, div = ctl._conv.compiled_state, ctl._div.compiled_state
     win = ctl._window
+    probe, probe_on, probe_done = ctl._probe.saved()
     return {
         "model": dump(ctl.model), "compensator": dump(ctl.compensator),
         "last_good": None if ctl._last_good is ctl.compensator else dump(ctl._last_good),
@@ -65,13 +67,12 @@ def controller_state(ctl: Any) -> dict[str, Any]:
             "max_samples": win.max_samples, "Y": win.compiled_state.Y,
             "U": win.compiled_state.U, "cnt": int(win.compiled_state.cnt[0])},
         "cf": ctl._cf, "ci": ctl._ci, "last_pred": ctl._last_pred, "probe_u": ctl._probe_u,
-        "probe": None if ctl.probe is None else plain(ctl.probe),
-        "probe_on": bool(ctl._probe_on_py), "probe_done": bool(ctl._probe_done),
+        "probe": None if probe is None else plain(probe),
+        "probe_on": bool(probe_on), "probe_done": bool(probe_done),
         "events": [plain(e) for e in ctl.events], "last_info": plain(ctl._last_info),
         "probation": ctl._probation.saved(),
         "y_ref": None if ctl._y_ref is None else np.array(ctl._y_ref, dtype=float),
-        "episodes": [_index(ctl.events, ctl._episode), int(ctl._episode_start),
-                     _index(ctl.events, ctl._protect_episode)],
+        "episodes": ctl._episodes.saved(ctl.events),
         "trace_limit": tr["t"].maxlen,
         "trace": _packed_trace(tr),
     }
@@ -98,7 +99,7 @@ def _trace_rows(tr: Reader, limit: int) -> dict[str, deque]:
     checked: the row count at most ``limit``, every column as long, the lengths of the
     parameter vectors non-negative and summing to the concatenation's length, ``n_alpha``
     within each row; files of the earlier layout (one list per column) are read too."""
-    keys = ("t", "sigma_c", "sigma_i", "sigma_lms", "theta", "n_alpha", "b11")
+    keys = TRACE_KEYS
     if isinstance(tr.raw("theta"), list):  # the earlier layout: a list per column
         rows = {key: deque(tr.list(key, limit), maxlen=limit) for key in keys}
         if len({len(v) for v in rows.values()}) > 1:
@@ -121,16 +122,6 @@ def _trace_rows(tr: Reader, limit: int) -> dict[str, deque]:
     out["theta"] = deque(theta, maxlen=limit)
     out["n_alpha"] = deque(n_alpha.tolist(), maxlen=limit)
     return {key: out[key] for key in keys}
-
-
-def _index(events: list, ev) -> int | None:
-    """The position of the event ``ev`` (the object itself) in ``events``, or None."""
-    if ev is None:
-        return None
-    for i in range(len(events) - 1, -1, -1):
-        if events[i] is ev:
-            return i
-    return None
 
 
 def _int_array(r: Reader, key: str, shape, lo: int | None = 0) -> np.ndarray:
@@ -261,26 +252,14 @@ def controller_from_state(cls: type[Any], d: dict[str, Any] | Reader) -> Any:
     ctl._ci[:] = cin
     ctl._last_pred[:] = r.array("last_pred", ctl._last_pred.shape, finite=False)
     ctl._probe_u[:] = r.array("probe_u", ctl._probe_u.shape)
-    if r.has("probe"):
-        ctl.probe = _probe(r.raw("probe"), comp.m, dt)
-    ctl._probe_on_py = r.bool("probe_on")
-    ctl._probe_done = r.bool("probe_done")
+    ctl._probe.restore(_probe(r.raw("probe"), comp.m, dt) if r.has("probe") else None,
+                       r.bool("probe_on"), r.bool("probe_done"))
     ctl.events = [e for e in r.list("events", MAX_EVENTS) if isinstance(e, dict)]
-    ep = r.list("episodes", 3)
-    if len(ep) != 3 or not all(v is None or (isinstance(v, int) and not isinstance(v, bool)
-                                             and 0 <= v <= max(len(ctl.events), ctl.skipped))
-                               for v in ep) or ep[1] is None:
-        raise ValueError("episodes: expected [event index or null, count, event index or null]")
-    for i in (ep[0], ep[2]):
-        if i is not None and i >= len(ctl.events):
-            raise ValueError("episodes: an event index beyond the events")
-    ctl._episode = None if ep[0] is None else ctl.events[ep[0]]
-    ctl._episode_start = ep[1]
-    ctl._protect_episode = None if ep[2] is None else ctl.events[ep[2]]
+    ctl._episodes.restore(ctl.events, r.list("episodes", 3))
     info = r.raw("last_info")
     ctl._last_info = info if isinstance(info, dict) else {}
     limit = r.int("trace_limit", 1, 10 ** 9)
-    ctl._trace_rows = _trace_rows(r.sub("trace"), limit)
+    ctl._trace.restore(_trace_rows(r.sub("trace"), limit))
     ctl._probation.restore(_probation(r))
     if r.has("y_ref"):
         ref = r.array("y_ref", (2,))
