@@ -171,7 +171,6 @@ class AdaptiveController:
         self._ycbuf = np.zeros(r)
         # decision-tick history, bounded so that long runs keep flat memory
         self._trace = DecisionTrace(self._ci, self.cfg.trace_limit)
-        self._state: _k.AdaptiveState | None = None
         self._sync()
 
     @classmethod
@@ -236,7 +235,8 @@ class AdaptiveController:
         """Rebuild :attr:`compiled_state` after a component changed (at decisions only)."""
         f, comp = self.identifier, self.compensator
         nw = f.p + f.n_beta * f.r * f.m
-        if self._state is not None and self._state.trace_th.shape[1] != nw:
+        old = getattr(self, "_state", None)
+        if old is not None and old.trace_th.shape[1] != nw:
             self._drain()  # the rows so far, before their buffers are replaced
         tt, ts, tth, th = self._trace.buffers(nw)
         if self._conv.width != nw:

@@ -90,6 +90,8 @@ class ProbeInput:
             Sample period, s.
         """
         pr = self._schedule
+        if pr is None:
+            return
         p = probe_value(pr, k)
         on = p is not None
         if on != self._on:

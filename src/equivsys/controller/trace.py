@@ -127,7 +127,7 @@ class DecisionTrace:
             (the Gamma update of section VI-A), else None (b_11 is nan).
         """
         n = int(self._ci[_TRACE_N])
-        if n <= 0:
+        if n <= 0 or self._buffers is None:
             return
         tt, ts, tth, _ = self._buffers
         self._blocks.append((tt[:n].copy(), ts[:n].copy(), tth[:n].copy(), p, model))
