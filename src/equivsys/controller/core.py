@@ -126,6 +126,7 @@ class AdaptiveController:
         dt = check_arguments(model, compensator, identifier, supervisor, dt, y_amp, update,
                              numerator)
         m, r = compensator.m, compensator.r
+        self._m = m  # inputs: fixed (every compensator installed is designed for them)
         limits = default_limits(supervisor.u_limit, supervisor.y_limit, supervisor.loss_limit,
                                 supervisor.protect, float(y_amp), compensator.Phi,
                                 compensator.Gamma, compensator.H, compensator.F)
@@ -437,7 +438,7 @@ class AdaptiveController:
         yb, ycb = self._ybuf, self._ycbuf
         copy_signal(y_com, ycb, "y_com")
         copy_signal(y, yb, "y")
-        u = np.empty(self.compensator.m)
+        u = np.empty(self._m)
         if self._probe.pending and not self.stopped:
             if not np.isfinite(ycb).all():  # before the probe's schedule moves on
                 raise ValueError(f"y_com: entries must be finite, got {ycb.tolist()}")
