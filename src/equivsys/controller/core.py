@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike
 from equivsys.controller import decisions
 from equivsys.controller import step as _k
 from equivsys.controller.consistency import check_arguments
-from equivsys.controller.events import Episodes
+from equivsys.controller.events import Episodes, decision_event, installed
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
 from equivsys.controller.limits import Limits, default_limits
@@ -48,7 +48,6 @@ from equivsys.identify import IMLMS, LMS, NumeratorWindow
 from equivsys.identify.numerator import WindowState
 from equivsys.probe import probe_schedule
 from equivsys.state import Reader, load_state, register, save_state
-from equivsys.supervise import updates
 from equivsys.supervise.assembly import ModalModel
 from equivsys.supervise.checks import ConvergenceMonitor, DivergenceMonitor
 from equivsys.supervise.config import RULES, SupervisorConfig
@@ -590,9 +589,7 @@ class AdaptiveController:
         action, rule = RULES[code]
         vals = self.merit.values()
         f = self.identifier
-        ys = float(np.max(f.y_scale))
-        ev = {"t": t, "k": kk, "kind": action, "rule": rule, "sigma_c": vals["sigma_c"],
-              "sigma_i": vals["sigma_i"], "sigma_lms": vals["sigma_lms"] / ys}
+        ev = decision_event(t, kk, action, rule, vals, float(np.max(f.y_scale)))
         if action == "reinit-identifier":
             scales = decisions.renormalization(f.alpha, f.beta, self._div.theta_max,
                                                self._ymax, self._umax, self.cfg)
@@ -629,9 +626,7 @@ class AdaptiveController:
             return
         self.rho, self._last_info = new.rho, new.info
         self._install(new.compensator, new.model, action, t, vals["sigma_i"])
-        ev.update(order=int(self.compensator.n),
-                  poles=updates.poles_json(np.linalg.eigvals(self.compensator.Phi)),
-                  regulator_poles=updates.poles_json(self.compensator.regulator_poles()))
+        ev.update(installed(self.compensator))
         ev.update(dict(self._last_info))
         self.events.append(ev)
 

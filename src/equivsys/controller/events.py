@@ -16,8 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from equivsys.controller import step as _k
+from equivsys.design import Compensator
+from equivsys.supervise.updates import poles_json
 
-__all__ = ["Episodes"]
+__all__ = ["Episodes", "decision_event", "installed"]
 
 _CF, _CI = _k.CF, _k.CI
 
@@ -30,6 +32,65 @@ def _index(events: list, ev) -> int | None:
         if events[i] is ev:
             return i
     return None
+
+
+def decision_event(t: float, kk: int, action: str, rule: str, values: dict,
+                   y_scale: float) -> dict:
+    """The event of a decision that acts, with the figures of merit it was taken on.
+
+    Parameters
+    ----------
+    t : float
+        The sample's time, s.
+    kk : int
+        Its index.
+    action, rule : str
+        The decision and the rule of figs V-3/V-4 that made it
+        (:data:`~equivsys.supervise.config.RULES`).
+    values : dict
+        ``sigma_c``, ``sigma_i``, ``sigma_lms`` (eqs 5.31-5.34,
+        :meth:`~equivsys.supervise.merit.MeritTracker.values`).
+    y_scale : float
+        The identifier's largest output scale (sigma_LMS is reported in output units).
+
+    Returns
+    -------
+    dict
+        The event.
+
+    Examples
+    --------
+    >>> ev = decision_event(2.0, 40, "add-mode", "sigma_I high", {"sigma_c": 0.3,
+    ...                     "sigma_i": 0.2, "sigma_lms": 0.5}, 10.0)
+    >>> ev["kind"], ev["sigma_lms"]
+    ('add-mode', 0.05)
+    """
+    return {"t": t, "k": kk, "kind": action, "rule": rule, "sigma_c": values["sigma_c"],
+            "sigma_i": values["sigma_i"], "sigma_lms": values["sigma_lms"] / y_scale}
+
+
+def installed(comp: Compensator) -> dict:
+    """What an install's event records of the compensator installed.
+
+    Parameters
+    ----------
+    comp : Compensator
+        The compensator now in the loop.
+
+    Returns
+    -------
+    dict
+        ``order``, the compensator's ``poles`` (eigenvalues of its Phi) and its
+        ``regulator_poles``, as ``[re, im]`` pairs.
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import build_controller, load_scenario
+    >>> installed(build_controller(load_scenario("helicopter-failure")).compensator)["order"]
+    2
+    """
+    return {"order": int(comp.n), "poles": poles_json(np.linalg.eigvals(comp.Phi)),
+            "regulator_poles": poles_json(comp.regulator_poles())}
 
 
 class Episodes:
