@@ -637,24 +637,14 @@ class AdaptiveController:
         ms = self.merit.compiled_state
         loss_ref = rms_value(ms.s, ms.c, int(ms.cfg[0]), MERIT_C)  # before the reset below
         sigma_i_prev = self._sigma_i_prev
-        self._last_good, self._last_good_model = old, self.model
-        self._open_loop = False
         xh = decisions.install_estimate(old.xh, None if model is None else model.n, action,
                                         self.update_kind)
         if xh is not None:
             new.reset(xh)
-        if model is not None:
-            if action in ("add-mode", "remove-mode", "update-model"):
-                self._sigma_i_prev = sigma_i
-            self.model = model
-        self.compensator = new
-        self.changes += 1
-        self._t_mod = t
-        self.merit.reset()
-        self._conv.reset()
-        if action in ("add-mode", "remove-mode"):
-            self._modes_added += 1 if action == "add-mode" else -1
-            self._restart_imlms()
+        if model is not None and action in ("add-mode", "remove-mode", "update-model"):
+            self._sigma_i_prev = sigma_i
+        self._switch(new, self.model if model is None else model, old, self.model, t,
+                     {"add-mode": 1, "remove-mode": -1}.get(action, 0))
         y_ref, u_ref = self._y_ref if self._y_ref is not None else (self._ymax, self._umax)
         self._probation.start(self.cfg, action, t, self.dt, loss_ref, sigma_i_prev,
                               self._rho_prev, y_ref, u_ref)
@@ -667,28 +657,35 @@ class AdaptiveController:
         p = self._probation.end()
         assert p is not None
         bad, good, model = self.compensator, self._last_good, self._last_good_model
-        action = p.action
         seg = max(1, int(round(self.cfg.validate_segment_s / self.dt)))
         good.reset(fallback_estimate(bad.xh, model, decisions.window_records(self._window),
-                                     seg, new_space=action == "update-model"
+                                     seg, new_space=p.action == "update-model"
                                      and self.update_kind == "realize"))
-        self.compensator, self.model = good, model
-        self._last_good, self._last_good_model = good, model
         self.rho = p.rho
         self._sigma_i_prev = p.sigma_i_prev
-        self._open_loop = False
-        self.changes += 1
-        self._t_mod = t
         self._y_ref = (p.y_ref, p.u_ref)  # the failed install's record is no reference
-        self.merit.reset()
-        self._conv.reset()
         self._div.reset()
-        if action in ("add-mode", "remove-mode"):
-            self._modes_added += -1 if action == "add-mode" else 1
-            self._restart_imlms()
+        self._switch(good, model, good, model, t,
+                     {"add-mode": -1, "remove-mode": 1}.get(p.action, 0))
         self._sync()
         self.events.append({"t": t, "k": kk, "kind": "fallback", "rule": rule,
                             "action": p.undone(), "order": int(good.n)})
+
+    def _switch(self, comp: Compensator, model: ModalModel, last_good: Compensator,
+                last_good_model: ModalModel, t: float, modes: int) -> None:
+        """Put ``comp`` (designed on ``model``) in the loop, a change at ``t``: the figures of
+        merit and the convergence test start again; ``modes`` added (or, negative, removed)
+        start a new IMLMS stage."""
+        self.compensator, self.model = comp, model
+        self._last_good, self._last_good_model = last_good, last_good_model
+        self._open_loop = False
+        self.changes += 1
+        self._t_mod = t
+        self.merit.reset()
+        self._conv.reset()
+        if modes:
+            self._modes_added += modes
+            self._restart_imlms()
 
     def _restart_imlms(self) -> None:
         """A new IMLMS stage over the updated model (:func:`~.supervise.stages.next_stage`)."""
