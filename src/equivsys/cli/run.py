@@ -24,7 +24,7 @@ from equivsys.cli.console import _Console
 from equivsys.cli.output import _check_out, _clear, _leftovers
 
 #: Metrics the run summary explains, in order: key -> (short name, what it means).
-_EXPLAINED = {
+_EXPLAINED: dict[str, tuple[str, str | tuple[str, str]]] = {
     "alpha": ("alpha", "final denominator estimate"),
     "beta": ("beta", "final numerator estimate"),
     "ep": ("e_p [%]", "parameter error against the exact ZOH model (eq 3.7); 0 is exact"),
@@ -109,14 +109,14 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console,
                  f"seed {res.seed}")
     console.detail(f"  timings: ran in {elapsed:.1f} s, wrote the folder in {write_s:.1f} s")
     w = _NAME_WIDTH
-    for key, (short, what) in _EXPLAINED.items():
+    for key, (short, explained) in _EXPLAINED.items():
         if key not in m or m[key] is None:
             continue
         v = m[key]
         text = ("yes" if v else "NO") if isinstance(v, bool) else (
             f"{v:.4g}" if isinstance(v, float) else str(v))
-        if isinstance(what, tuple):  # a verdict: its explanation depends on the answer
-            what = what[0] if v else what[1]
+        # a verdict's explanation depends on its answer
+        what = explained if isinstance(explained, str) else explained[0 if v else 1]
         try:
             norm = {"2y_amp": "(2 y_amp)"}.get(str(m.get("sigma_c_normalization")),
                                                m.get("sigma_c_normalization"))
