@@ -77,3 +77,24 @@ def test_install_estimate_keeps_the_retained_estimates(n_new, action, kind, expe
     xh = np.array([1.0, 2.0])
     got = install_estimate(xh, n_new, action, kind)
     assert (got is None) if expected is None else got.tolist() == expected
+
+
+def test_reinit_decisions_at_consecutive_instants_are_one_event():
+    """Found by an attacker: under heavy sensor noise the supervisor restarts the identifier
+    at every decision instant, and each restart was an event (1203 in a 1500-unit run), so
+    the record grew with the run. Consecutive reinit-identifier decisions are now one event
+    with a count (the episodes of skip-sample and protect work the same way); the restarts
+    themselves are unchanged."""
+    import copy
+
+    from equivsys.scenarios import load_scenario, run_scenario, validate
+
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d["sensor"] = {"noise_std": 0.2}  # 40 % of y_amp
+    res = run_scenario(validate(d, "noisy"))
+    ev = [e for e in res.events if e["kind"] == "reinit-identifier"]
+    every = int(round(1.0 / 0.05))
+    restarts = sum(e["count"] for e in ev)
+    assert restarts > 10 * len(ev)  # many restarts, few events
+    for e in ev:
+        assert e["k_last"] - e["k"] == (e["count"] - 1) * every  # one per decision instant

@@ -204,3 +204,35 @@ def test_initial_weights_with_published_gains_are_refused():
         data = dict(sc.data, compensator=dict(sc.data["compensator"], **{key: 1.0}))
         with pytest.raises(ScenarioError, match=rf"compensator\.{key}: only with source"):
             build_compensator(validate(data, "published + weight"))
+
+
+@pytest.mark.parametrize("table, key", [("sensor", "noise_std"), ("sensor", "bias"),
+                                        ("sensor", "amplitude"), ("plant", "process_noise_std")])
+def test_a_noise_or_bias_vector_of_the_wrong_length_names_the_key(table, key):
+    """Found by an attacker: [sensor] noise_std = [1, 2, 3] on a 2-output plant failed as
+    "plant: operands could not be broadcast"; the error names the key and the length
+    expected (a single number, or a one-entry list, still applies to every channel)."""
+    import copy
+
+    from equivsys.scenarios.build import build_simulation
+
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d.setdefault(table, {})[key] = [0.0, 0.0, 0.0]
+    with pytest.raises(ScenarioError, match=rf"{table}\.{key}: expected a number or 2 entries"):
+        build_simulation(validate(d, "t"), 1)
+    d[table][key] = [0.0]
+    build_simulation(validate(d, "t"), 1)
+
+
+@pytest.mark.parametrize("table, key", [("design", "rho_filter"), ("design", "rho_regulator"),
+                                        ("compensator", "rho_regulator")])
+def test_a_design_weight_beyond_the_riccati_range_names_the_key(table, key):
+    """Found by an attacker: rho = 1e308 passed the schema and failed inside the Riccati
+    solver ("compensator: ... no stabilizing solution", with overflow warnings); the schema
+    bounds the weights (MAX_WEIGHT) and names the key."""
+    import copy
+
+    d = copy.deepcopy(load_scenario("spacecraft-mimo").data)
+    d[table][key] = 1e308
+    with pytest.raises(ScenarioError, match=rf"{table}\.{key}: expected a magnitude <= 1e\+09"):
+        validate(d, "t")

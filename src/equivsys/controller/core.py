@@ -605,7 +605,10 @@ class AdaptiveController:
             self._conv.reset()
             self._div.reset()
             self._sync()
-            self.events.append(ev)
+            if ev["kind"] == "reinit-identifier":
+                self._episodes.reinit(self.events, ev, kk)
+            else:
+                self.events.append(ev)
             return
         self._last_info = {}
         self._rho_prev = self.rho

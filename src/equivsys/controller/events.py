@@ -8,7 +8,9 @@ sample. Two kinds are coalesced into episodes, one event each:
   which ends after a decision interval without one (its ``count`` and ``k_last`` are written
   then);
 * ``protect``: the protective rule of section V-E.3 firing again with the same rule and action
-  within a decision interval.
+  within a decision interval;
+* ``reinit-identifier`` decisions (figs V-3/V-4) at consecutive decision instants, with
+  nothing recorded between them: the first one's event, with a ``count`` and ``k_last``.
 """
 
 from __future__ import annotations
@@ -207,6 +209,30 @@ class Episodes:
             self._protect = {"t": t, "k": kk, "kind": "protect", "rule": rule,
                              "action": action, "count": 1, "k_last": kk}
             events.append(self._protect)
+
+    def reinit(self, events: list, ev: dict, kk: int) -> None:
+        """Record a ``reinit-identifier`` decision: when the last event is the same decision
+        (same rule) at the previous decision instant, it grows (``count``, ``k_last``);
+        otherwise ``ev`` is appended with ``count`` 1. No state of its own: the episode is
+        the last event, so a checkpoint needs nothing more.
+
+        Parameters
+        ----------
+        events : list of dict
+            The run record's events.
+        ev : dict
+            The decision's event (:func:`decision_event`).
+        kk : int
+            The sample's index.
+        """
+        last = events[-1] if events else None
+        every = int(self._ci[_CI["every"]])
+        if last is not None and last.get("kind") == "reinit-identifier" == ev["kind"] and \
+                last.get("rule") == ev["rule"] and 0 < kk - int(last.get("k_last", -1)) <= every:
+            last["count"] = int(last.get("count", 1)) + 1
+            last["k_last"] = kk
+            return
+        events.append(dict(ev, count=1, k_last=kk))
 
     def saved(self, events: list) -> list:
         """The episodes' plain form: ``[skip event index or None, samples skipped before it,

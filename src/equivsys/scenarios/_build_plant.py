@@ -421,6 +421,13 @@ def build_plant_and_sensor(scenario: Scenario, seed: int) -> tuple[Plant, Sensor
         return option(scenario, table, key)
 
     ss = continuous_plant(scenario)
+    for table, key, size in (("sensor", "bias", ss.r), ("sensor", "amplitude", ss.r),
+                             ("sensor", "noise_std", ss.r), ("plant", "process_noise_std", ss.m)):
+        v = get(table, key)
+        if isinstance(v, list) and len(v) not in (1, size):
+            each = "output" if table == "sensor" else "input"
+            raise ScenarioError(f"{scenario.source}: {table}.{key}: expected a number or "
+                                f"{size} entries (one per {each}), got {len(v)}")
     plant_rng, sensor_rng = (np.random.default_rng(s)
                              for s in np.random.SeedSequence(seed).spawn(2))
     try:

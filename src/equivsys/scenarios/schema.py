@@ -30,6 +30,8 @@ MAX_STEPS = 500_000_000
 #: factor: beyond it the discretization or the simulation overflows long before anything
 #: physical happens.
 MAX_COEFFICIENT = 1e6
+#: Largest design weight (rho_K, rho_C): beyond it the Riccati equations of chapter V overflow.
+MAX_WEIGHT = 1e9
 #: Longest scenario name (a folder name: no separators, no "..").
 MAX_NAME = 100
 
@@ -292,10 +294,10 @@ SCHEMA: dict[str, Key | Table] = {
             "C": Key("matrix", doc="published regulator gain (m, n)"),
             "F": Key("matrix", doc="published feedforward gain (m, r)"),
             "model_modes": Key("int-list", doc="1-based modes of a truncated design model"),
-            "rho_filter": Key("float", positive=True,
+            "rho_filter": Key("float", positive=True, max_abs=MAX_WEIGHT,
                               doc="source = 'design': this compensator's filter weight "
                                   "(default: [design] rho_filter)"),
-            "rho_regulator": Key("float", positive=True,
+            "rho_regulator": Key("float", positive=True, max_abs=MAX_WEIGHT,
                                  doc="source = 'design': this compensator's regulator weight "
                                      "(default: [design] rho_regulator; the controller's "
                                      "later designs keep [design]'s)"),
@@ -472,10 +474,12 @@ SCHEMA: dict[str, Key | Table] = {
     "design": Table(
         {
             "rho_filter": Key(
-                "float", required=True, positive=True, doc="Kalman process-noise weight rho_K"
+                "float", required=True, positive=True, max_abs=MAX_WEIGHT,
+                doc="Kalman process-noise weight rho_K"
             ),
             "rho_regulator": Key(
-                "float", required=True, positive=True, doc="regulator output weight rho_C"
+                "float", required=True, positive=True, max_abs=MAX_WEIGHT,
+                doc="regulator output weight rho_C"
             ),
             "Q": Key("matrix", doc="state weight (n, n), replaces rho_C H'H"),
             "Qu": Key("array", doc="input weight: a number (times I) or an (m, m) matrix"),
