@@ -35,25 +35,29 @@ at 20 samples per second the ``beta_i`` nearly cancel (on a 2 and 7 rad/s plant
 amplified into Gamma and the setpoint gain F; a smaller step trades speed for that noise.
 
 **Supervisor** (figures V-3, V-4; section V-E). The time scale ``T_ref`` is the natural period
-``2 pi / |s|`` of the model's slowest mode not at s = 0 (with every pole at s = 0:
-``100 dt``). Decisions every ``T_ref / 4`` (at least one sample); ``T_wait = 10 T_ref`` before
-the first model change and ``5 T_ref`` before each later one; the parameter-rate test over
-``T_c = 2 T_ref``; ``T_div = 2 T_ref``; loss of control after ``T_ref / 4`` beyond
-``loss_limit``. sigma_c (eq 5.34) is divided by ``2 y_amp`` (:data:`MERIT`, the chapter VI
-calibration); its goal is ``GOAL_FACTOR`` (1.25) times what the nominal compensator achieves
-on the nominal model under the command (:mod:`equivsys.controller.calibrate`): the supervisor
-acts when tracking since the last change is clearly worse than the nominal design on an exact
-model, and leaves a loop that is as good alone. The goal, not a count, limits the changes
-(``max_changes = 1000``). With an ``"lms"`` identifier (the whole denominator known and
-held, VI-A) the logic is figure V-3 with the Gamma update; with ``"imlms"`` it is figure
-V-4, adding up to one mode per mode not in ``known_modes`` (at least one), each stage
-starting at the omitted nominal mode's denominator
-when it is second order. A compensator designed on some of the modes must hold the whole
-nominal model (else the omitted modes matter: refused, naming ``known_modes``). The protective
-rules of section V-E.3 are on; ``u_limit``, ``y_limit`` and ``loss_limit`` default to the rules
-of :mod:`equivsys.controller.limits`: ``U_FACTOR u_ref``, ``Y_FACTOR y_amp`` and
-``LOSS_FACTOR y_amp`` (10, 10 and 100 times: ten times the control a command asks for, ten
-times the command range, and a hundred times it).
+``2 pi / |s|`` of the model's slowest mode not at s = 0 (with every pole at s = 0: ``100 dt``).
+Decisions every ``T_ref / 4`` (at least one sample); ``T_wait = 10 T_ref`` before the first
+model change and ``5 T_ref`` before each later one; the parameter-rate test over ``T_c = 2
+T_ref``; ``T_div = 2 T_ref``; loss of control after ``T_ref / 4`` beyond ``loss_limit``.
+sigma_c (eq 5.34) is divided by ``2 y_amp`` (:data:`MERIT`, the chapter VI calibration); its
+goal is ``GOAL_FACTOR`` (1.25) times what the nominal compensator achieves on the nominal model
+under the command (:mod:`equivsys.controller.calibrate`): the supervisor acts when tracking
+since the last change is clearly worse than the nominal design on an exact model, and leaves a
+loop that is as good alone. The goal, not a count, limits the changes (``max_changes = 1000``).
+Because sigma_c is measured since the last change (eq 5.34), a fault after a long good stretch
+raises it slowly: a loss that makes tracking worse is seen only when the stretch since the
+fault outweighs the good one before it, and one that makes it less than ``GOAL_FACTOR`` times
+worse than the nominal design never is (the loop is then left alone by design). The trace
+(:attr:`AdaptiveController.trace`) shows sigma_c at every decision instant against
+``cfg.sigma_c_goal``. With an ``"lms"`` identifier (the whole denominator known and held, VI-A)
+the logic is figure V-3 with the Gamma update; with ``"imlms"`` it is figure V-4, adding up to
+one mode per mode not in ``known_modes`` (at least one), each stage starting at the omitted
+nominal mode's denominator when it is second order. A compensator designed on some of the modes
+must hold the whole nominal model (else the omitted modes matter: refused, naming
+``known_modes``). The protective rules of section V-E.3 are on; ``u_limit``, ``y_limit`` and
+``loss_limit`` default to the rules of :mod:`equivsys.controller.limits`: ``U_FACTOR u_ref``,
+``Y_FACTOR y_amp`` and ``LOSS_FACTOR y_amp`` (10, 10 and 100 times: ten times the control a
+command asks for, ten times the command range, and a hundred times it).
 
 :func:`adaptive_identifier` is the one place where the adaptive controller's filter is formed
 from its model; the scenario builders (:func:`equivsys.scenarios.build.
