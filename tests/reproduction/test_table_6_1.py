@@ -124,7 +124,8 @@ def test_pinned_values(vals):
 
 @pytest.mark.xfail(strict=True, reason="blocked (docs/chapter6.md, 'Joint recalibration'): "
                    "exact-2 .176 stays above LMS-3 .157; exact-2 falls below .156 only for "
-                   "rho_C >= 450, where every IMLMS-built loop is unstable")
+                   "rho_C >= 450, where the IMLMS-built loop's adds are refused by the "
+                   "current-model check or its loop is unstable (stage E)")
 def test_full_thesis_ordering(vals):
     """Table 6.1: exact-3 < IMLMS-3 < exact-2 ~ IMLMS-2 < LMS-3 < LMS-2 < exact-1.
     Strict: this test fails as soon as the ordering is reached, so the marker must go then."""
