@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results_store import store  # benchmarks/ is on sys.path (run.py is the script)
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent
@@ -241,13 +242,6 @@ def step_against_update(reps: int = 20_000) -> tuple[dict, list[str]]:
     return out, lines
 
 
-def _store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
-    under ``make bench``: benchmarks/run.py is the script)."""
-    from results_store import store
-
-    store(key, value)
-
 def run() -> str:
     """Both measurements; returns the printed text (and stores them in results.json).
 
@@ -259,7 +253,7 @@ def run() -> str:
     s, lines_s = step_against_update()
     loop, lines_l = loop_against_baseline()
     cold, lines_c = cold_against_baseline()
-    _store("controller", {"step": s, "loop": loop, "cold": cold,
+    store("controller", {"step": s, "loop": loop, "cold": cold,
                           "loadavg": list(os.getloadavg())})
     return "\n".join(lines_s + lines_l + lines_c)
 

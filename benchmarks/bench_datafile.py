@@ -32,6 +32,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from results_store import store  # benchmarks/ is on sys.path (run.py is the script)
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent
@@ -145,16 +146,9 @@ def run() -> str:
                          f"{t['cpu'] / b['cpu']:.2f}")
             stored[kind] = {"file_bytes": size, **{f"{w}_{k}": v for w, r in res.items()
                                                    for k, v in r.items()}}
-    _store("datafile", stored)
+    store("datafile", stored)
     return "\n".join(lines)
 
-
-def _store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
-    under ``make bench``: benchmarks/run.py is the script)."""
-    from results_store import store
-
-    store(key, value)
 
 if __name__ == "__main__":
     print(run())

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 import scipy.signal
+from results_store import store  # benchmarks/ is on sys.path (run.py is the script)
 
 N_RUN = 100_000
 N_CALLS = 20_000
@@ -166,18 +167,11 @@ def run() -> str:
              f"RLS.run() / (regression matrix + lstsq):  {t_run / t_all:.2f}  "
              f"({1e3 * t_run:.1f} ms / {1e3 * t_all:.1f} ms)",
              f"lstsq wall clock (perf_counter):          {1e3 * t_wall:.1f} ms"]
-    _store("identify", {"size": [N, M, R], "rls_update_ns": rls_ns, "lms_update_ns": lms_ns,
+    store("identify", {"size": [N, M, R], "rls_update_ns": rls_ns, "lms_update_ns": lms_ns,
             "list_ns": list_ns, "array_ns": arr_ns, "run_s": t_run, "lstsq_s": t_ls,
             "n_run": N_RUN, "loadavg": load})
     return "\n".join(lines)
 
-
-def _store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
-    under ``make bench``: benchmarks/run.py is the script)."""
-    from results_store import store
-
-    store(key, value)
 
 if __name__ == "__main__":
     print(run())

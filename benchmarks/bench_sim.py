@@ -16,6 +16,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from results_store import store  # benchmarks/ is on sys.path (run.py is the script)
 
 from equivsys.models import discretize
 from equivsys.scenarios import load_scenario
@@ -158,13 +159,6 @@ def compiled_loop() -> tuple[dict, list[str]]:
     return out, lines
 
 
-def _store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
-    under ``make bench``: benchmarks/run.py is the script)."""
-    from results_store import store
-
-    store(key, value)
-
 def run() -> str:
     """Time each closed-loop scenario and return the printed table.
 
@@ -198,7 +192,7 @@ def run() -> str:
                          run_s=best, baseline_per_s=base))
     cl, more = compiled_loop()
     cl["scenarios"] = scen
-    _store("closed_loop", cl)
+    store("closed_loop", cl)
     return "\n".join(lines + more)
 
 

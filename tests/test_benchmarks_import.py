@@ -8,6 +8,12 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
+@pytest.fixture(autouse=True)
+def _bench_on_path(monkeypatch):
+    """benchmarks/ on sys.path, as when benchmarks/run.py is the script (results_store)."""
+    monkeypatch.syspath_prepend(str(BENCH))
+
+
 @pytest.mark.parametrize("path", sorted(BENCH.glob("bench_*.py")), ids=lambda p: p.stem)
 def test_benchmark_module_imports(path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
