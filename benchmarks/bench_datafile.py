@@ -38,6 +38,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from results_store import store  # benchmarks/ is on sys.path (run.py is the script)
 
 HERE = Path(__file__).parent
 ROOT = HERE.parent
@@ -157,7 +158,7 @@ def run() -> str:
         a, b = (wide[f"{w}_columns_cpu"] for w in WIDTHS)
         lines.append(f"-- header of {WIDTHS[0]} / {WIDTHS[1]} columns, one row: {a:.3f} / "
                      f"{b:.3f} s CPU, ratio {b / a:.1f} (10 if linear in the width)")
-    _store("datafile", stored)
+    store("datafile", stored)
     return "\n".join(lines)
 
 
@@ -181,13 +182,6 @@ def wide_headers(tmpd: Path) -> dict:
         out[f"{width}_columns_cpu"] = best
     return out
 
-
-def _store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json (benchmarks/ is on ``sys.path``
-    under ``make bench``: benchmarks/run.py is the script)."""
-    from results_store import store
-
-    store(key, value)
 
 if __name__ == "__main__":
     print(run())

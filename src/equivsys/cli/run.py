@@ -24,17 +24,24 @@ from equivsys.cli.console import _Console
 from equivsys.cli.output import _check_out, _clear, _leftovers
 
 #: Metrics the run summary explains, in order: key -> (short name, what it means).
-_EXPLAINED = {
+_EXPLAINED: dict[str, tuple[str, str | tuple[str, str]]] = {
     "alpha": ("alpha", "final denominator estimate"),
     "beta": ("beta", "final numerator estimate"),
     "ep": ("e_p [%]", "parameter error against the exact ZOH model (eq 3.7); 0 is exact"),
     "sigma_c": ("sigma_c [–]", "command-following error RMS(y_com - y) / "
                 "{sigma_c_normalization} (eq 5.34); 0 is perfect"),
-    "closed_loop_stable": ("loop stable", "the record did not diverge (no loss of control, |y| "
-                           "within y_limit, no growing tracking error at the end)"),
-    "final_loop_stable": ("final loop stable", "the last compensator with the plant: all "
-                          "closed-loop poles inside the unit circle (largest |z| = "
-                          "{closed_loop_max_abs_z:.4f})"),
+    "closed_loop_stable": ("loop stable", ("the record did not diverge (no loss of control, "
+                                           "|y| within y_limit, no growing tracking error at "
+                                           "the end)",
+                                           "the record diverged: {divergence}")),
+    "final_loop_stable": ("final loop stable", ("the last compensator with the plant before "
+                                                "any scheduled fault: all closed-loop poles "
+                                                "inside the unit circle (largest |z| = "
+                                                "{closed_loop_max_abs_z:.4f})",
+                                                "the last compensator with the plant before "
+                                                "any scheduled fault: a closed-loop pole on or "
+                                                "outside the unit circle (largest |z| = "
+                                                "{closed_loop_max_abs_z:.4f})")),
     "changes": ("changes", "compensators the supervisor installed (figs V-3, V-4)"),
     "final_order": ("final order", "states of the model the last compensator was designed on"),
 }
@@ -102,12 +109,14 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console,
                  f"seed {res.seed}")
     console.detail(f"  timings: ran in {elapsed:.1f} s, wrote the folder in {write_s:.1f} s")
     w = _NAME_WIDTH
-    for key, (short, what) in _EXPLAINED.items():
+    for key, (short, explained) in _EXPLAINED.items():
         if key not in m or m[key] is None:
             continue
         v = m[key]
         text = ("yes" if v else "NO") if isinstance(v, bool) else (
             f"{v:.4g}" if isinstance(v, float) else str(v))
+        # a verdict's explanation depends on its answer
+        what = explained if isinstance(explained, str) else explained[0 if v else 1]
         try:
             norm = {"2y_amp": "(2 y_amp)"}.get(str(m.get("sigma_c_normalization")),
                                                m.get("sigma_c_normalization"))
