@@ -63,3 +63,21 @@ def test_closed_loop_run_folder_and_reproducibility(tmp_path):
     assert main(["run", "spacecraft-exact-2", "--out", str(out), "--seed", "5",
                  "--overwrite"]) == 0
     assert (out / "timeseries.csv").read_bytes() == first
+
+
+def test_an_adaptive_run_summary_records_the_settings_it_decided_with(tmp_path):
+    """Found by a new user: a run folder could not explain "changes 0" (no sigma_c goal, no
+    limits, no weights in summary.json). An adaptive run's metrics now hold the settings in
+    force: the goal, the decision interval, the limits (derived ones included; an infinite
+    one as null) and the design weights."""
+    import json
+
+    from equivsys.scenarios import build_controller, load_scenario
+
+    assert main(["--quiet", "run", "oscillator-gain-loss", "--out", str(tmp_path)]) == 0
+    m = json.loads((tmp_path / "summary.json").read_text())["metrics"]
+    ctl = build_controller(load_scenario("oscillator-gain-loss"))
+    assert m["setting_sigma_c_goal"] == ctl.cfg.sigma_c_goal
+    assert m["setting_decision_interval_s"] == ctl.cfg.decision_interval_s
+    assert m["setting_u_limit"] == ctl.limits.u_limit and m["setting_u_limit"] is not None
+    assert m["setting_rho_filter"] == ctl.design["rho_filter"]

@@ -23,7 +23,8 @@ from equivsys.scenarios.loader import Scenario, option
 from equivsys.scenarios.verdict import divergence, verdict_y_limit
 from equivsys.sim.loop import Record, Simulation
 
-__all__ = ["closed_loop_poles", "damping", "finish_closed_loop", "run_closed_loop", "score"]
+__all__ = ["closed_loop_poles", "damping", "finish_closed_loop", "run_closed_loop", "score",
+           "settings_in_force"]
 
 
 def closed_loop_poles(Phi: ArrayLike, Gamma: ArrayLike, H: ArrayLike,
@@ -113,7 +114,46 @@ def finish_closed_loop(scenario: Scenario, sim: Simulation) -> tuple[Record, Any
         metrics["changes"] = ctl.changes
         metrics["skipped_samples"] = ctl.skipped
         metrics["final_order"] = int(comp.n)
+        metrics.update(settings_in_force(ctl))
     return rec, ctl, metrics
+
+
+def settings_in_force(ctl: Any) -> dict[str, Any]:
+    """What an adaptive controller decided with, for a run's summary: the sigma_c goal, the
+    decision interval, the limits in force (given or derived; an infinite one as None) and
+    the design weights in force at the end (rho_C changes with the redesign-regulator action
+    of fig V-3).
+
+    Parameters
+    ----------
+    ctl : AdaptiveController
+        The controller after the run.
+
+    Returns
+    -------
+    dict
+        ``setting_sigma_c_goal``, ``setting_decision_interval_s``, ``setting_u_limit``,
+        ``setting_y_limit``, ``setting_loss_limit``, ``setting_rho_filter``,
+        ``setting_rho_regulator`` (JSON numbers or None).
+
+    Examples
+    --------
+    >>> from equivsys.scenarios import build_controller, load_scenario
+    >>> s = settings_in_force(build_controller(load_scenario("helicopter-failure")))
+    >>> s["setting_y_limit"] is None, s["setting_decision_interval_s"]
+    (True, 1.0)
+    """
+    def number(v):
+        v = None if v is None else float(v)
+        return v if v is not None and np.isfinite(v) else None
+
+    lim = ctl.limits
+    return {"setting_sigma_c_goal": number(ctl.cfg.sigma_c_goal),
+            "setting_decision_interval_s": number(ctl.cfg.decision_interval_s),
+            "setting_u_limit": number(lim.u_limit), "setting_y_limit": number(lim.y_limit),
+            "setting_loss_limit": number(lim.loss_limit),
+            "setting_rho_filter": number(ctl.design.get("rho_filter")),
+            "setting_rho_regulator": number(ctl.rho)}
 
 
 def run_closed_loop(scenario: Scenario, seed: int,
