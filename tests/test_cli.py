@@ -81,3 +81,19 @@ def test_an_adaptive_run_summary_records_the_settings_it_decided_with(tmp_path):
     assert m["setting_decision_interval_s"] == ctl.cfg.decision_interval_s
     assert m["setting_u_limit"] == ctl.limits.u_limit and m["setting_u_limit"] is not None
     assert m["setting_rho_filter"] == ctl.design["rho_filter"]
+
+
+def test_list_says_where_the_builtin_scenario_files_are(capsys):
+    """Found by a new user: neither ``equivsys list`` nor the docs said where the built-in
+    TOML files live (to copy one as the start of your own); the first line names the folder,
+    and the files are there."""
+    from importlib import resources
+    from pathlib import Path
+
+    from equivsys.scenarios import builtin_scenarios
+
+    assert main(["list"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    folder = Path(str(resources.files("equivsys.scenarios")))
+    assert str(folder) in first
+    assert all((folder / f"{name}.toml").is_file() for name in builtin_scenarios())

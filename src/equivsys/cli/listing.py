@@ -16,10 +16,14 @@ def _add_list(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _cmd_list(args: argparse.Namespace, console: _Console) -> int:
+    from importlib import resources
+
     from equivsys.scenarios import builtin_scenarios, load_scenario
     from equivsys.studies import get_study, list_studies
 
-    console.info("scenarios (equivsys run NAME):")
+    folder = resources.files("equivsys.scenarios")
+    console.info(f"scenarios (equivsys run NAME; the files NAME.toml are in {folder}, copy one "
+                 "to make your own):")
     for name in builtin_scenarios():
         sc = load_scenario(name)
         console.info(f"  {name:36s} {sc.data.get('description', '')}")
