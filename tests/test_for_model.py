@@ -406,3 +406,53 @@ def test_an_unknown_design_key_is_refused():
         AdaptiveController.for_model(G, 0.05, y_amp=1.0, design={"rho_c": 10})
     ctl = AdaptiveController.for_model(G, 0.05, y_amp=1.0, design={"rho_regulator": 10.0})
     assert ctl.design["rho_regulator"] == 10.0
+
+
+def _first_action_after(ctl_events, t0):
+    acts = [e["t"] for e in ctl_events
+            if e["kind"] in ("update-model", "add-mode", "redesign-regulator", "rejected")]
+    before = [t for t in acts if t < t0]
+    after = [t for t in acts if t >= t0]
+    return before, (after[0] if after else None)
+
+
+def test_a_sliding_merit_window_sees_a_fault_after_a_long_good_stretch_sooner():
+    """Found by a new user: sigma_c (eq 5.34) is measured since the last change, so a fault
+    after a long good stretch shows slowly. With merit_window_s (opt-in; here 8 T_ref, the
+    calibration command's period, 25 s) the supervisor acts on the oscillator's actuator loss
+    at 200 s sooner than without, and not before it (the goal is calibrated on the same
+    window)."""
+    import copy
+
+    from equivsys.scenarios import load_scenario, run_scenario, validate
+
+    base = load_scenario("oscillator-gain-loss")
+    plain = run_scenario(base, seed=1)
+    d = copy.deepcopy(base.data)
+    d["model"]["merit_window_s"] = 25.0
+    windowed = run_scenario(validate(d, "windowed"), seed=1)
+    b0, t_plain = _first_action_after(plain.events, 200.0)
+    b1, t_win = _first_action_after(windowed.events, 200.0)
+    assert b0 == [] and b1 == []
+    assert t_plain is not None and t_win is not None and t_win < t_plain - 20.0, (t_plain,
+                                                                                 t_win)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), "25", True, 1e12])
+def test_merit_window_s_is_checked(bad):
+    G = control.tf([4.0], [1.0, 0.08, 4.0])
+    with pytest.raises(ValueError, match=r"merit_window_s: expected a positive span"):
+        AdaptiveController.for_model(G, 0.05, y_amp=1.0, merit_window_s=bad)
+
+
+def test_a_controller_with_a_merit_window_checkpoints_it():
+    """state_dict / from_state_dict keep the sliding window (the tracker carries it)."""
+    G = control.tf([4.0], [1.0, 0.08, 4.0])
+    ctl = AdaptiveController.for_model(G, 0.05, y_amp=1.0, merit_window_s=25.0)
+    for k in range(300):
+        ctl.step([0.01 * np.sin(0.1 * k)], [1.0 if (k // 100) % 2 else -1.0])
+    back = AdaptiveController.from_state_dict(ctl.state_dict())
+    assert back.merit.state_dict()["window"] == ctl.merit.state_dict()["window"] == 500
+    for k in range(300, 400):
+        y, c = [0.01 * np.sin(0.1 * k)], [1.0]
+        np.testing.assert_array_equal(ctl.step(y, c), back.step(y, c))

@@ -113,7 +113,8 @@ def as_command(command: ArrayLike, r: int) -> np.ndarray:
 
 
 def nominal_sigma_c(comp: Compensator, Phi: ArrayLike, Gamma: ArrayLike, H: ArrayLike,
-                    command: np.ndarray, y_amp: float, normalization: str) -> float:
+                    command: np.ndarray, y_amp: float, normalization: str, *,
+                    window: int | None = None) -> float:
     """sigma_c (eq 5.34) of the compensator on a noise-free model under a command record.
 
     Parameters
@@ -132,11 +133,15 @@ def nominal_sigma_c(comp: Compensator, Phi: ArrayLike, Gamma: ArrayLike, H: Arra
         Command amplitude (the divisor's scale).
     normalization : str
         The divisor's name (:class:`~equivsys.supervise.merit.MeritTracker`).
+    window : int, optional
+        The supervisor's sliding window in samples: then the largest windowed sigma_c over
+        the record's samples from the first full window on (the whole record when it is
+        shorter). Default None: sigma_c over the whole record.
 
     Returns
     -------
     float
-        sigma_c over the whole record, divided as the supervisor divides it.
+        sigma_c as the supervisor measures it, divided as it divides it.
 
     Examples
     --------
@@ -149,14 +154,19 @@ def nominal_sigma_c(comp: Compensator, Phi: ArrayLike, Gamma: ArrayLike, H: Arra
     Phi, Gamma, H = (np.asarray(a, dtype=float) for a in (Phi, Gamma, H))
     saved = comp.xh.copy()
     comp.reset()
-    merit = MeritTracker(y_amp, normalization)
+    merit = MeritTracker(y_amp, normalization, window=window)
     x = np.zeros(Phi.shape[0])
+    worst = -np.inf
     try:
-        for yc in command:
+        for k, yc in enumerate(command):
             y = H @ x
             u = comp.step(y, yc)
             merit.update(y, yc)
             x = Phi @ x + Gamma @ u
+            if window is not None and k + 1 >= window:
+                worst = max(worst, float(merit.values()["sigma_c"]))
     finally:
         comp.reset(saved)
+    if window is not None and np.isfinite(worst):
+        return worst
     return float(merit.values()["sigma_c"])

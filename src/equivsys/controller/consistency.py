@@ -19,13 +19,15 @@ and H (eqs 6.6, 6.7).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from equivsys.design import Compensator
 from equivsys.identify import IMLMS, LMS
 from equivsys.supervise.config import SupervisorConfig
 
-__all__ = ["check_arguments", "check_parts"]
+__all__ = ["check_arguments", "check_parts", "merit_window_samples"]
 
 
 def _close(a, b) -> bool:
@@ -166,3 +168,38 @@ def check_arguments(model, compensator, identifier, supervisor, dt, y_amp, updat
                          f"{y_amp!r}")
     check_parts(model, compensator, identifier, update)
     return dt
+
+
+def merit_window_samples(merit_window_s: float | None, dt: float) -> int | None:
+    """The figures of merit's sliding window in samples (None: since the last change).
+
+    Parameters
+    ----------
+    merit_window_s : float or None
+        The window, s (positive and finite), or None.
+    dt : float
+        Sample period, s.
+
+    Returns
+    -------
+    int or None
+        ``round(merit_window_s / dt)``, at least 1; None for None.
+
+    Raises
+    ------
+    ValueError
+        Naming ``merit_window_s``.
+
+    Examples
+    --------
+    >>> merit_window_samples(25.0, 0.05), merit_window_samples(None, 0.05)
+    (500, None)
+    """
+    if merit_window_s is None:
+        return None
+    if isinstance(merit_window_s, bool) or not isinstance(merit_window_s, int | float) or \
+            not (math.isfinite(merit_window_s) and merit_window_s > 0) or \
+            merit_window_s / dt > 1e9:
+        raise ValueError(f"merit_window_s: expected a positive span in seconds (at most 1e9 "
+                         f"samples) or None, got {merit_window_s!r}")
+    return max(1, int(round(merit_window_s / dt)))

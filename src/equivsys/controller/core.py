@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike
 
 from equivsys.controller import decisions
 from equivsys.controller import step as _k
-from equivsys.controller.consistency import check_arguments
+from equivsys.controller.consistency import check_arguments, merit_window_samples
 from equivsys.controller.events import Episodes, decision_event, installed
 from equivsys.controller.for_model import plan_for_model
 from equivsys.controller.inputs import copy_signal
@@ -99,6 +99,12 @@ class AdaptiveController:
         Known probe input (keys of :func:`~equivsys.probe.probe_schedule`: ``amplitude``,
         ``shape``, ``pulse_s``, ``period_s``, ``start_s``, ``until_s``); None or a zero
         amplitude: off.
+    merit_window_s : float, optional
+        Span, s, of a sliding window for the figures of merit (rounded to whole samples, at
+        least one): sigma_c, sigma_I and sigma_LMS over the last ``merit_window_s`` since the
+        last change, so that a fault after a long good stretch shows within that span. None
+        (default): over the whole stretch since the last change, as in the thesis (eqs
+        5.31-5.34). A multiple of the command's period keeps sigma_c free of its phase.
 
     Examples
     --------
@@ -121,7 +127,8 @@ class AdaptiveController:
                  update: str = "gamma", merit_normalization: str = "y_amp",
                  numerator: str = "adaptive", window: tuple[int, int] = (400, 1000),
                  imlms_options: dict[str, Any] | None = None,
-                 probe: dict[str, Any] | None = None) -> None:
+                 probe: dict[str, Any] | None = None,
+                 merit_window_s: float | None = None) -> None:
         dt = check_arguments(model, compensator, identifier, supervisor, dt, y_amp, update,
                              numerator)
         m, r = compensator.m, compensator.r
@@ -139,7 +146,8 @@ class AdaptiveController:
         self.update_kind = update
         self.numerator = numerator
         self.imlms_options = dict(imlms_options or {})
-        self.merit = MeritTracker(y_amp, merit_normalization)
+        self.merit = MeritTracker(y_amp, merit_normalization,
+                                  window=merit_window_samples(merit_window_s, dt))
         self.events: list[dict] = []
         self.rho = float(self.design.get("rho_regulator", 1.0))
         self.Q = None if self.design.get("Q") is None else np.asarray(self.design["Q"], float)
@@ -180,7 +188,8 @@ class AdaptiveController:
                   mu: float | None = None, supervisor: dict[str, Any] | None = None,
                   design: dict[str, Any] | None = None,
                   probe: dict[str, Any] | None = None,
-                  command: ArrayLike | None = None) -> AdaptiveController:
+                  command: ArrayLike | None = None,
+                  merit_window_s: float | None = None) -> AdaptiveController:
         """A ready controller for a nominal model of one's own plant (no scenario file).
 
         Every setting is derived by the rules of :mod:`equivsys.controller.for_model`, whose
@@ -210,6 +219,9 @@ class AdaptiveController:
         command : array_like, shape (N,) or (N, r), optional
             Samples at ``dt`` of the command to follow: the sigma_c goal is a multiple of what
             the nominal design achieves on it (:mod:`equivsys.controller.calibrate`).
+        merit_window_s : float, optional
+            Sliding window of the figures of merit, s (see the class); the sigma_c goal is
+            then calibrated on the same window. Default None: since the last change.
 
         Returns
         -------
@@ -227,7 +239,7 @@ class AdaptiveController:
         plan = plan_for_model(model, dt, y_amp=y_amp, known_modes=known_modes,
                               identifier=identifier, u_limit=u_limit, y_limit=y_limit, mu=mu,
                               supervisor=supervisor, design=design, probe=probe,
-                              command=command)
+                              command=command, merit_window_s=merit_window_s)
         return cls(**plan.arguments())
 
     # -- the compiled state --------------------------------------------------------------------

@@ -47,17 +47,19 @@ loop that is as good alone. The goal, not a count, limits the changes (``max_cha
 Because sigma_c is measured since the last change (eq 5.34), a fault after a long good stretch
 raises it slowly: a loss that makes tracking worse is seen only when the stretch since the
 fault outweighs the good one before it, and one that makes it less than ``GOAL_FACTOR`` times
-worse than the nominal design never is (the loop is then left alone by design). The trace
-(:attr:`AdaptiveController.trace`) shows sigma_c at every decision instant against
-``cfg.sigma_c_goal``. With an ``"lms"`` identifier (the whole denominator known and held, VI-A)
-the logic is figure V-3 with the Gamma update; with ``"imlms"`` it is figure V-4, adding up to
-one mode per mode not in ``known_modes`` (at least one), each stage starting at the omitted
-nominal mode's denominator when it is second order. A compensator designed on some of the modes
-must hold the whole nominal model (else the omitted modes matter: refused, naming
-``known_modes``). The protective rules of section V-E.3 are on; ``u_limit``, ``y_limit`` and
-``loss_limit`` default to the rules of :mod:`equivsys.controller.limits`: ``U_FACTOR u_ref``,
-``Y_FACTOR y_amp`` and ``LOSS_FACTOR y_amp`` (10, 10 and 100 times: ten times the control a
-command asks for, ten times the command range, and a hundred times it).
+worse than the nominal design never is (the loop is then left alone by design);
+``merit_window_s`` (opt-in) measures the figures of merit over a sliding window instead, so
+that a fault shows within that span. The trace (:attr:`AdaptiveController.trace`) shows sigma_c
+at every decision instant against ``cfg.sigma_c_goal``. With an ``"lms"`` identifier (the whole
+denominator known and held, VI-A) the logic is figure V-3 with the Gamma update; with
+``"imlms"`` it is figure V-4, adding up to one mode per mode not in ``known_modes`` (at least
+one), each stage starting at the omitted nominal mode's denominator when it is second order. A
+compensator designed on some of the modes must hold the whole nominal model (else the omitted
+modes matter: refused, naming ``known_modes``). The protective rules of section V-E.3 are on;
+``u_limit``, ``y_limit`` and ``loss_limit`` default to the rules of
+:mod:`equivsys.controller.limits`: ``U_FACTOR u_ref``, ``Y_FACTOR y_amp`` and ``LOSS_FACTOR
+y_amp`` (10, 10 and 100 times: ten times the control a command asks for, ten times the command
+range, and a hundred times it).
 
 :func:`adaptive_identifier` is the one place where the adaptive controller's filter is formed
 from its model; the scenario builders (:func:`equivsys.scenarios.build.
@@ -81,6 +83,7 @@ from equivsys.controller.calibrate import (
     default_command,
     nominal_sigma_c,
 )
+from equivsys.controller.consistency import merit_window_samples
 from equivsys.controller.limits import U_FACTOR, model_gain, reference_control
 from equivsys.controller.nominal import (
     NominalMode,
@@ -161,6 +164,8 @@ class ForModelPlan:
     nominal_sigma_c : float
         sigma_c of the nominal compensator on the nominal model under the calibration command
         (:mod:`equivsys.controller.calibrate`); the goal is ``GOAL_FACTOR`` times it.
+    merit_window_s : float or None
+        The figures of merit's sliding window, s (None: since the last change).
     """
 
     model: ModalModel
@@ -181,6 +186,7 @@ class ForModelPlan:
     u_ref: float = 1.0
     merit_normalization: str = MERIT
     nominal_sigma_c: float = float("nan")
+    merit_window_s: float | None = None
 
     def arguments(self) -> dict[str, Any]:
         """The keyword arguments of :class:`~equivsys.controller.AdaptiveController`.
@@ -189,13 +195,15 @@ class ForModelPlan:
         -------
         dict
             ``model``, ``compensator``, ``identifier``, ``supervisor``, ``design``, ``dt``,
-            ``y_amp``, ``update``, ``imlms_options``, ``probe``, ``merit_normalization``.
+            ``y_amp``, ``update``, ``imlms_options``, ``probe``, ``merit_normalization``,
+            ``merit_window_s``.
         """
         return dict(model=self.model, compensator=self.compensator,
                     identifier=self.identifier, supervisor=self.supervisor,
                     design=dict(self.design), dt=self.dt, y_amp=self.y_amp,
                     update=self.update, imlms_options=dict(self.imlms_options),
-                    probe=self.probe, merit_normalization=self.merit_normalization)
+                    probe=self.probe, merit_normalization=self.merit_normalization,
+                    merit_window_s=self.merit_window_s)
 
 
 # -- the identifier -----------------------------------------------------------------------------
@@ -303,7 +311,8 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
                    mu: float | None = None, supervisor: dict[str, Any] | None = None,
                    design: dict[str, Any] | None = None,
                    probe: dict[str, Any] | None = None,
-                   command: ArrayLike | None = None) -> ForModelPlan:
+                   command: ArrayLike | None = None,
+                   merit_window_s: float | None = None) -> ForModelPlan:
     """Derive every part of an adaptive controller from a nominal model (module docstring).
 
     Parameters
@@ -339,6 +348,10 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
         Samples at ``dt`` of the command the controller is meant to follow; the sigma_c goal
         is calibrated on it (:mod:`equivsys.controller.calibrate`). Default: a +-``y_amp``
         square wave of period ``8 T_ref``.
+    merit_window_s : float, optional
+        Sliding window of the figures of merit, s (:class:`~equivsys.controller.
+        AdaptiveController`); the nominal sigma_c is then the largest over the windows of the
+        calibration command, so that the goal is met by the nominal loop at every phase.
 
     Returns
     -------
@@ -437,7 +450,8 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     T = _time_scale(modes, dt)
     if cmd is None:
         cmd = default_command(dt, T, y_amp, H.shape[0])
-    s_nom = nominal_sigma_c(comp, d.A, d.B, d.H, cmd, y_amp, MERIT)
+    window = merit_window_samples(merit_window_s, dt)
+    s_nom = nominal_sigma_c(comp, d.A, d.B, d.H, cmd, y_amp, MERIT, window=window)
     every = max(dt, round(T / 4.0 / dt) * dt)
     cfg: dict[str, Any] = {
         "logic": "restructure" if update == "gamma" else "model-building",
@@ -454,4 +468,5 @@ def plan_for_model(model: Any, dt: float, *, y_amp: float,
     except (TypeError, ValueError) as exc:
         raise named_error(exc, "supervisor") from exc
     return ForModelPlan(design_model, comp, ident, sup, weights, dt, y_amp, update, imlms,
-                        probe, modes, known, gain, T, mu_n, u_ref, MERIT, s_nom)
+                        probe, modes, known, gain, T, mu_n, u_ref, MERIT, s_nom,
+                        None if merit_window_s is None else float(merit_window_s))

@@ -347,12 +347,14 @@ def _controller_for_model(scenario: Scenario) -> AdaptiveController:
             known_modes=option(scenario, "model", "known_modes"),
             identifier=option(scenario, "model", "identifier"),
             mu=option(scenario, "model", "mu"), supervisor=d.get("supervisor"), design=design,
-            probe=d.get("probe"), command=_calibration_command(scenario))
+            probe=d.get("probe"), command=_calibration_command(scenario),
+            merit_window_s=option(scenario, "model", "merit_window_s"))
     except (TypeError, ValueError) as exc:
         # name the scenario key: for_model's own arguments are keys of [model]
         msg = str(exc)
         head = msg.split(":")[0].split(".")[0]
-        where = "model." if head in ("known_modes", "identifier", "mu") else ""
+        where = "model." if head in ("known_modes", "identifier", "mu", "merit_window_s") \
+            else ""
         raise ScenarioError(f"{scenario.source}: {where}{msg}") from exc
 
 

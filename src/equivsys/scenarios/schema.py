@@ -188,6 +188,9 @@ SCHEMA: dict[str, Key | Table] = {
             "mu": Key("float", positive=True,
                       doc="LMS step size in YNORM/UNORM units (default: the rule of "
                           "equivsys.controller.for_model)"),
+            "merit_window_s": Key("float", positive=True, max_abs=MAX_COEFFICIENT,
+                                  doc="sliding window of the figures of merit, s (default: "
+                                      "since the last change)"),
         },
         doc="the nominal model the adaptive controller is built for, by "
             "AdaptiveController.for_model (every setting derived from it; [supervisor] and "
