@@ -54,7 +54,10 @@ for m in nominal_modes(G, DT):
 # supervisor re-estimates Gamma (section VI-A, figure V-3) when sigma_c exceeds its goal.
 # The goal is calibrated on the command the loop will follow (here the eq 6.13 pulse): 1.25
 # times the sigma_c the nominal design achieves on the nominal model, so an exact model is left
-# alone (equivsys.controller.calibrate).
+# alone (equivsys.controller.calibrate). sigma_c is measured since the last change (eq 5.34):
+# a fault after a long good stretch shows slowly. ``merit_window_s=`` (here it could be the
+# command's 25 s period) measures it over a sliding window instead, the goal calibrated on the
+# same window, so that the supervisor sees a fault within that span.
 from equivsys.sim.signals import command_pulse, sample_times  # noqa: E402
 
 T_END, T_FAIL = 400.0, 200.0
