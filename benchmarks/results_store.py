@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from equivsys.io import atomic_write_text
 
 RESULTS = Path(__file__).with_name("results.json")
 
 
 def store(key: str, value) -> None:
-    """Put ``value`` under ``key`` in benchmarks/results.json, written atomically (a temporary
-    file beside it, then a rename), the other entries kept."""
+    """Put ``value`` under ``key`` in benchmarks/results.json, written atomically
+    (:func:`equivsys.io.atomic_write_text`), the other entries kept."""
     data = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
     data[key] = value
-    fd, tmp = tempfile.mkstemp(dir=RESULTS.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, RESULTS)
+    atomic_write_text(RESULTS, json.dumps(data, indent=2))

@@ -81,22 +81,17 @@ INITIAL_FU = (3.0, 1e9)
 def _initial_radius(rho: float) -> float:
     """Spectral radius of spacecraft-mimo's initial loop (compensator designed at
     ``rho_regulator = rho``) with the true discretized plant."""
-    from scipy.signal import cont2discrete
-
-    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+    from equivsys.models import discretize
     from equivsys.scenarios import build_controller, validate
     from equivsys.scenarios._build_plant import continuous_plant, sample_period
+    from equivsys.scenarios.closed_loop import closed_loop_poles
 
     d = matrix.noise_data("spacecraft-mimo", 0.0, None,
                           {"compensator": {"rho_regulator": rho}})
     sc = validate(d, "spacecraft-mimo --initial")
-    comp = build_controller(sc).compensator
-    P = continuous_plant(sc)
-    A, B, H = (np.asarray(v) for v in (P.A, P.B, P.H))
-    Ad, Bd, Hd, _, _ = cont2discrete((A, B, H, np.zeros((H.shape[0], B.shape[1]))),
-                                     sample_period(sc))
-    return spectral_radius(closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C,
-                                              Phi_plant=Ad, Gamma_plant=Bd, H_plant=Hd))
+    plant = discretize(continuous_plant(sc), sample_period(sc))
+    poles = closed_loop_poles(plant.A, plant.B, plant.H, build_controller(sc).compensator)
+    return float(np.max(np.abs(poles)))
 
 
 #: The stage step sizes the start was searched with (those of the rho_C = 100 calibration,

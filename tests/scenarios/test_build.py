@@ -166,25 +166,20 @@ def test_the_spacecraft_mimo_start_is_slower_to_drift_than_the_rho_c_100_design(
     """The reason for the low-authority start (docs/faults.md): the rigid-body design at
     rho_C = 100 destabilizes the true plant's flexible mode faster (spectral radius of the
     loop with the true discretized plant, eqs 6.6/6.7) than the shipped start does."""
-    from scipy.signal import cont2discrete
-
-    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+    from equivsys.models import discretize
     from equivsys.scenarios._build_plant import (
         build_compensator,
         continuous_plant,
         sample_period,
     )
+    from equivsys.scenarios.closed_loop import closed_loop_poles
 
     sc = load_scenario("spacecraft-mimo")
-    P = continuous_plant(sc)
-    A, B, H = (np.asarray(v) for v in (P.A, P.B, P.H))
-    Ad, Bd, Hd, _, _ = cont2discrete((A, B, H, np.zeros((H.shape[0], B.shape[1]))),
-                                     sample_period(sc))
+    plant = discretize(continuous_plant(sc), sample_period(sc))
 
     def radius(scenario):
-        c = build_compensator(scenario)
-        return spectral_radius(closed_loop_matrix(c.Phi, c.Gamma, c.H, c.K, c.C,
-                                                  Phi_plant=Ad, Gamma_plant=Bd, H_plant=Hd))
+        poles = closed_loop_poles(plant.A, plant.B, plant.H, build_compensator(scenario))
+        return float(np.max(np.abs(poles)))
 
     data = dict(sc.data, compensator={k: v for k, v in sc.data["compensator"].items()
                                       if k != "rho_regulator"})

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 
 from equivsys.controller.limits import EXTREME_FACTOR
 from equivsys.design import Compensator
+from equivsys.design.stability import closed_loop_matrix
 from equivsys.models import StateSpace, discretize
 from equivsys.scenarios.build import build_simulation, continuous_plant, sample_period
 from equivsys.scenarios.loader import Scenario, option
@@ -45,10 +46,9 @@ def closed_loop_poles(Phi: ArrayLike, Gamma: ArrayLike, H: ArrayLike,
     ndarray, shape (n + n_m,)
         Complex eigenvalues.
     """
-    Phi, Gamma, H = (np.asarray(a, float) for a in (Phi, Gamma, H))
-    top = np.hstack([Phi, -Gamma @ comp.C])
-    bot = np.hstack([comp.K @ H, comp.Phi - comp.Gamma @ comp.C - comp.K @ comp.H])
-    return np.linalg.eigvals(np.vstack([top, bot]))
+    M = closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C, Phi_plant=Phi,
+                           Gamma_plant=Gamma, H_plant=H)
+    return np.linalg.eigvals(M)
 
 
 def damping(z: complex, dt: float) -> tuple[float, float]:
