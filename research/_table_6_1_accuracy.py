@@ -29,6 +29,7 @@ import itertools
 import warnings
 
 import numpy as np
+from _before_stage_f import before_stage_f
 
 from equivsys.models import discretize
 from equivsys.scenarios import load_scenario, run_scenario
@@ -46,7 +47,7 @@ MB = "spacecraft-model-building"
 
 
 def _scenario(over: dict):
-    data = copy.deepcopy(load_scenario(MB).data)
+    data = before_stage_f(MB, copy.deepcopy(load_scenario(MB).data))
     for table, keys in over.items():
         data.setdefault(table, {}).update(keys)
     return validate(data, "recalibrate-E")
@@ -187,7 +188,7 @@ def columns(rc: float) -> list[float]:
     out = []
     for name, t0 in [(f"spacecraft-exact-{k}", 0.0) for k in (1, 2, 3)] + \
             [(f"spacecraft-lms-{k}", 50.0) for k in (2, 3)]:
-        data = copy.deepcopy(load_scenario(name).data)
+        data = before_stage_f(name, copy.deepcopy(load_scenario(name).data))
         data["design"]["rho_regulator"] = rc
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")

@@ -44,6 +44,7 @@ import itertools
 import warnings
 
 import numpy as np
+from _before_stage_f import before_stage_f
 
 from equivsys.design import design_compensator
 from equivsys.identify import LMS, NumeratorWindow
@@ -143,7 +144,8 @@ def negative_real(model: ArmaModel) -> bool:
 
 def scenario_run(k: int, identifier=None, adaptive=None) -> dict:
     """Run spacecraft-lms-k with [identifier]/[adaptive] keys replaced (None removes one)."""
-    data = copy.deepcopy(load_scenario(f"spacecraft-lms-{k}").data)
+    data = before_stage_f(f"spacecraft-lms-{k}",
+                          copy.deepcopy(load_scenario(f"spacecraft-lms-{k}").data))
     for table, over in (("identifier", identifier), ("adaptive", adaptive)):
         for key, value in (over or {}).items():
             if value is None:

@@ -36,6 +36,7 @@ import itertools
 import sys
 
 import numpy as np
+from _before_stage_f import before_stage_f
 
 from equivsys.design import design_compensator
 from equivsys.models import discretize
@@ -76,7 +77,9 @@ CALIBRATION_START = {"compensator": {"rho_regulator": None},
 def variant(name: str, overrides: dict):
     """The scenario ``name`` with ``{table: {key: value}}`` overrides (None deletes a key, a
     table given as None is removed); spacecraft-mimo with :data:`CALIBRATION_START` first."""
-    d = copy.deepcopy(load_scenario(name).data)
+    # spacecraft-mimo-exact as it was calibrated with: rho_C 100 (the Table 6.1 stage F weight
+    # per model size, 550 for its 3-mode design, came later)
+    d = before_stage_f(name, copy.deepcopy(load_scenario(name).data))
     if name == "spacecraft-mimo":
         overrides = {**CALIBRATION_START, **{k: {**CALIBRATION_START.get(k, {}), **(v or {})}
                                              if v is not None else None

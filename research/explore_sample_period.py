@@ -80,6 +80,7 @@ import time
 import warnings
 
 import numpy as np
+from _before_stage_f import before_stage_f
 
 from equivsys.design import design_compensator
 from equivsys.identify import LMS
@@ -110,7 +111,7 @@ RHO_K_REAL = 1e-4  # below this the Kalman gain is ~0: the compensator ignores y
 def scenario_data(name: str, T: float, stage: float, design, identifier=None, adaptive=None,
                   supervisor=None) -> dict:
     """The shipped scenario at sample period T with stages of ``stage`` units."""
-    d = copy.deepcopy(load_scenario(name).data)
+    d = before_stage_f(name, copy.deepcopy(load_scenario(name).data))
     n = STAGES[name]
     d["sampling"]["rate_hz"] = 1.0 / T
     d["sampling"]["duration_s"] = n * stage

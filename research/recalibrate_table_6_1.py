@@ -29,6 +29,8 @@ C2. the kept LMS setting: from the rigid body at the kept weights, one scalar st
 E. why the IMLMS-built loop fails at high rho_C (research/_table_6_1_accuracy.py): the
    sensitivity of the exact design to modal errors, the install checks, rho_C scheduled, a
    finer stage-step grid with the modal errors measured, the batch-LS numerator.
+F. a regulator weight per model size (research/_table_6_1_per_size.py): rho_C(k) for a design
+   model of k modes, as section V-C suggests the adaptive processor might choose it.
 D. the joint score of every column for the candidates, and the conflict table: for the
    columns outside .03, how far each setting is from the band of the other columns.
 
@@ -40,6 +42,7 @@ Usage::
     .venv/bin/python research/recalibrate_table_6_1.py --stage B3       # alpha_2 adapted
     .venv/bin/python research/recalibrate_table_6_1.py --stage C2       # the kept LMS setting
     .venv/bin/python research/recalibrate_table_6_1.py --stage E        # high rho_C diagnosis
+    .venv/bin/python research/recalibrate_table_6_1.py --stage F        # rho_C per model size
 
 (about 15 minutes with two workers; ``--quick`` uses the coarse grids only). Not run by the
 tests.
@@ -54,7 +57,9 @@ import multiprocessing as mp
 import warnings
 
 import numpy as np
+from _before_stage_f import before_stage_f
 from _table_6_1_accuracy import stage_e
+from _table_6_1_per_size import stage_f
 
 from equivsys.scenarios import load_scenario, run_scenario
 from equivsys.scenarios.loader import validate
@@ -69,7 +74,7 @@ DT = 0.05
 
 def run(name: str, over: dict):
     """Run a scenario with ``{table: {key: value}}`` replaced (value None removes a key)."""
-    data = copy.deepcopy(load_scenario(name).data)
+    data = before_stage_f(name, copy.deepcopy(load_scenario(name).data))
     for table, keys in over.items():
         data.setdefault(table, {})
         for key, value in keys.items():
@@ -318,7 +323,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="coarse grids only")
     ap.add_argument("--top", type=int, default=4, help="exact settings carried to stage B")
-    ap.add_argument("--stage", choices=("all", "B2", "B3", "C", "C2", "E"), default="all",
+    ap.add_argument("--stage", choices=("all", "B2", "B3", "C", "C2", "E", "F"), default="all",
                     help="all stages, or only B2 / C (at the --cand settings) / C2")
     ap.add_argument("--rho", type=float, nargs="*", help="rho_C values for --stage B2")
     ap.add_argument("--rho-k", type=float, nargs="*", help="rho_K values for --stage B2")
@@ -338,6 +343,9 @@ def main():
         return
     if args.stage == "E":
         stage_e(pool, args.quick)
+        return
+    if args.stage == "F":
+        stage_f(pool, args.quick)
         return
     if args.stage == "C":
         cands = [tuple(float(v) for v in c.split(",")) + ("2y_amp",) for c in args.cand]

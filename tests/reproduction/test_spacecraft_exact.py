@@ -1,10 +1,12 @@
-"""Section VI-B, Table 6.1 exact columns with the calibrated setting (rho = 100, rho_f = 1e3).
+"""Section VI-B, Table 6.1 exact columns with the calibrated setting (rho_f = 1e3; rho = 100
+for the rigid-only design, 550 for the designs with flexible modes).
 
 Acceptance: the three closed loops (compensators on the exact 1-, 2-, 3-mode models,
 run on the full sixth-order plant) are stable and sigma_c falls with the number of modes.
-The Table 6.1 calibration (research/calibrate_table_6_1.py, docs/chapter6.md) keeps these
-weights and divides sigma_c by 2 y_amp: the RMS values are an independent reference's .368 /
-.352 / .294, halved. The thesis's .182 is matched; .126 / .083 are not (docs/chapter6.md).
+The Table 6.1 calibration (research/recalibrate_table_6_1.py, docs/chapter6.md) divides
+sigma_c by 2 y_amp: at rho = 100 the RMS values are an independent reference's .368 / .352 /
+.294, halved. At the calibrated weights all three are within .03 of the thesis's .182 / .126 /
+.083 (docs/chapter6.md).
 """
 
 import copy
@@ -35,14 +37,21 @@ def test_sigma_c_decreases_with_modes(runs, capsys):
     with capsys.disabled():
         print("\nTable 6.1 exact columns: equivsys", [round(v, 3) for v in s], "thesis", thesis)
     assert s[0] > s[1] > s[2]
-    # calibrated setting: the independent reference's .368 / .352 / .294 divided by 2
-    assert s == pytest.approx([0.184, 0.176, 0.147], abs=0.003)
+    # calibrated setting (research/recalibrate_table_6_1.py, stage F)
+    assert s == pytest.approx([0.184, 0.152, 0.110], abs=0.003)
+    # at rho = 100 for every column: the independent reference's .368 / .352 / .294, halved
+    at_100 = []
+    for k in (2, 3):
+        d = copy.deepcopy(runs[k].scenario.data)
+        d["design"]["rho_regulator"] = 100.0
+        at_100.append(run_scenario(validate(d, f"exact-{k} at rho 100")).metrics["sigma_c"])
+    assert at_100 == pytest.approx([0.176, 0.147], abs=0.003)
 
 
 def test_vi_b_mimo_exact_below_siso(runs):
     """Section VI-B MIMO: the second collocated pair adds damping; the exact-model MIMO loop
-    follows better (per output) than the SISO exact-3 loop (thesis .038 vs .083; here .127 vs
-    .147, sigma_c per output = RMS over both outputs / sqrt 2, / 2 y_amp)."""
+    follows better (per output) than the SISO exact-3 loop (thesis .038 vs .083; here .102 vs
+    .110, sigma_c per output = RMS over both outputs / sqrt 2, / 2 y_amp)."""
     mimo = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
     assert mimo["closed_loop_stable"]
     assert mimo["sigma_c_per_output"] < runs[3].metrics["sigma_c_per_output"]
@@ -85,7 +94,7 @@ def test_vi_b_mimo_imlms_built_pinned(runs):
     (the low-authority start and its stage step sizes, docs/faults.md): the modes land within
     2 % of the thesis's 1.04 and 2.52 rad/unit, exact < IMLMS holds, "below the SISO values"
     is not reached: per-output sigma_c over 100-150 .196 (research/noise_sweep.py --initial)
-    against SISO IMLMS-3 .151. At this start the probe adds little (within .01)."""
+    against SISO IMLMS-3 .122. At this start the probe adds little (within .01)."""
     res = run_scenario(load_scenario("spacecraft-mimo"))
     imlms = res.metrics
     exact = run_scenario(load_scenario("spacecraft-mimo-exact")).metrics
@@ -94,7 +103,7 @@ def test_vi_b_mimo_imlms_built_pinned(runs):
     assert exact["sigma_c_per_output"] < s[2]
     assert abs(freqs[0] / 1.04 - 1) < 0.02 and abs(freqs[1] / 2.52 - 1) < 0.02  # thesis
     assert abs(freqs[0] - 1.0) < 0.05 and abs(freqs[1] / 2.52 - 1) < 0.05  # exact 1, 2.52
-    assert s[2] == pytest.approx(0.196, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .151)
+    assert s[2] == pytest.approx(0.196, abs=0.005)  # thesis .051 (SISO IMLMS-3 here .122)
     assert imlms["final_loop_stable"]  # the installed loop with the true plant
     siso_imlms3 = run_scenario(load_scenario("spacecraft-model-building")).metrics[
         "sigma_c_100_150s"]
@@ -170,8 +179,8 @@ def test_vi_b_mimo_probe_breaks_input_but_not_model_collinearity():
 def test_vi_b_mimo_ceiling_along_rigid_direction(runs):
     """The best a loop with u along the rigid-body direction can do: the exact 3-mode MIMO
     design with its input matrix projected on that direction gives sigma_c per output .182
-    (0-50), above SISO exact-3 (.147; thesis .083), so no IMLMS step-size setting of
-    spacecraft-mimo reaches "below the SISO values" (docs/chapter6.md)."""
+    (0-50) at rho_C 100, above SISO exact-3 (.110 as shipped; thesis .083), so no IMLMS
+    step-size setting of spacecraft-mimo reaches "below the SISO values" (docs/chapter6.md)."""
     sc = load_scenario("spacecraft-mimo-exact")
     v = np.asarray(plant_modes(sc)[0]["b"], float)
     v /= np.linalg.norm(v)

@@ -130,9 +130,11 @@ def table_6_1(out: Path, values: dict | None = None) -> str:
     """
     vals = values if values is not None else table_6_1_values()
     lines = ["# Table 6.1: normalized command-following error sigma_c", "",
-             "Setting (one for every column, research/recalibrate_table_6_1.py): rho_C = 100 "
-             "on y, rho_K = 1e3, Qu = 1, sigma_c = RMS(y_com - y) / (2 y_amp) over the 50 "
-             "units since the last compensator change.", "",
+             "Setting (one for every column, research/recalibrate_table_6_1.py): rho_C = 550 "
+             "on y for every design model with a flexible mode, 100 for the rigid-only one, "
+             "rho_K = 1e3, Qu = 1, sigma_c = RMS(y_com - y) / (2 y_amp) over the 50 units "
+             "since the last compensator change; the model-building run without the "
+             "current-model install check.", "",
              "| column | thesis | equivsys | difference | tolerance | verdict | loop stable | "
              "identified roots (s) |", "|---|---|---|---|---|---|---|---|"]
     for col in THESIS_6_1:

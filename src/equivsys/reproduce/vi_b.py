@@ -66,7 +66,7 @@ def mimo_sigma(result, window: str | None = None) -> float:
     --------
     >>> from equivsys.scenarios import load_scenario, run_scenario
     >>> round(mimo_sigma(run_scenario(load_scenario("spacecraft-mimo-exact"))), 3)
-    0.127
+    0.102
     """
     if window is None:
         return float(result.metrics["sigma_c_per_output"])
