@@ -182,3 +182,32 @@ def test_converged_order_6_lms_is_a_diagnostic_only(vals):
     assert r.metrics["closed_loop_stable"]
     assert vals["exact-3"]["sigma_c"] < s < vals["LMS-3"]["sigma_c"]
     assert s == pytest.approx(0.116, abs=0.002)  # thesis LMS-3 .157: not this column
+
+
+def test_current_model_check_refuses_even_the_exact_mode_3():
+    """Why ``spacecraft-model-building`` switches the current-model install check off
+    (docs/chapter6.md, stage F): the check asks the new compensator to hold the current design
+    model, which lacks the mode being added. The exact 3-mode design (Table 6.1 exact-3) in
+    closed loop with the exact 2-mode model has a radius above the default 1 + current_tol at
+    rho_C 100 and at the calibrated 550, so the check would refuse the thesis's own second
+    add even with a perfectly identified mode."""
+    from equivsys.design import design_compensator
+    from equivsys.design.stability import closed_loop_matrix, spectral_radius
+    from equivsys.scenarios import load_scenario
+    from equivsys.scenarios.build import design_model
+    from equivsys.supervise.config import SupervisorConfig
+
+    m3 = design_model(load_scenario("spacecraft-exact-3"))
+    m2 = design_model(load_scenario("spacecraft-exact-2"))
+    radii = []
+    for rho_c in (100.0, 550.0):
+        comp = design_compensator(np.array(m3.A), np.array(m3.B), np.array(m3.H), 1000.0, rho_c)
+        radii.append(spectral_radius(closed_loop_matrix(
+            comp.Phi, comp.Gamma, comp.H, comp.K, comp.C, Phi_plant=np.array(m2.A),
+            Gamma_plant=np.array(m2.B), H_plant=np.array(m2.H))))
+        own = spectral_radius(closed_loop_matrix(comp.Phi, comp.Gamma, comp.H, comp.K, comp.C))
+        assert own < 1.0  # the design holds its own (3-mode) model
+    print("exact 3-mode design on the exact 2-mode model, rho_C 100 / 550:", radii)
+    assert min(radii) > 1.0 + SupervisorConfig().current_tol
+    sup = load_scenario("spacecraft-model-building").data["supervisor"]
+    assert sup["current_tol"] >= 1e9

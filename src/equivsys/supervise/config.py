@@ -173,7 +173,11 @@ class SupervisorConfig:
     current_tol : float
         A mode added or a whole model realized must keep the current design model under
         control: the new compensator's loop with it has spectral radius at most
-        ``1 + current_tol`` (the noise-free reproductions reach 1.0001). ``inf``: off.
+        ``1 + current_tol`` (the noise-free reproductions reach 1.0001). ``inf``: off. On a
+        lightly damped structure it can refuse a correct added mode: the current model lacks
+        that mode, and a design that uses it need not hold the model without it (section
+        VI-B: the exact 3-mode design on the exact 2-mode model has radius 1.0088 at rho_C
+        100), so ``spacecraft-model-building`` sets it to 1e9 (docs/chapter6.md).
     probation_s : float
         After each install the loop is on probation for this long (negative: the wait before
         the next change, ``rewait_s`` or ``wait_s``; 0: no probation). A failed probation
