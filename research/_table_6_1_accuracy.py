@@ -30,6 +30,7 @@ import warnings
 
 import numpy as np
 from _before_stage_f import before_stage_f
+from _markdown import table as _table
 
 from equivsys.models import discretize
 from equivsys.scenarios import load_scenario, run_scenario
@@ -361,14 +362,6 @@ def _fmt(p) -> str:
 def _sig(p) -> str:
     return "-" if p is None else f"{p[3]:.3f} / {p[4]:.3f} ({p[0][2]:g}, {p[0][3]:g}; " \
         f"{p[0][4]:g}, {p[0][5]:g})"
-
-
-def _table(header, rows):
-    print("| " + " | ".join(header) + " |")
-    print("|" + "---|" * len(header))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
-    print()
 
 
 def stage_e(pool, quick: bool = False):

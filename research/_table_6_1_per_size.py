@@ -36,6 +36,8 @@ import warnings
 
 import numpy as np
 from _before_stage_f import before_stage_f
+from _markdown import f3 as _f
+from _markdown import table as _table
 
 from equivsys.scenarios import load_scenario, run_scenario
 from equivsys.scenarios.loader import validate
@@ -143,18 +145,6 @@ def _score(cols: dict) -> float:
 def _outside(cols: dict) -> str:
     return ", ".join(f"{c} ({cols[c] - THESIS[c]:+.3f})" for c in ALL
                      if not abs(cols[c] - THESIS[c]) <= TOL) or "none"
-
-
-def _table(header, rows):
-    print("| " + " | ".join(header) + " |")
-    print("|" + "---|" * len(header))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
-    print()
-
-
-def _f(v) -> str:
-    return "inf" if not np.isfinite(v) else f"{v:.3f}"
 
 
 def _mb_table(runs: dict) -> None:

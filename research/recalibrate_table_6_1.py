@@ -58,6 +58,7 @@ import warnings
 
 import numpy as np
 from _before_stage_f import before_stage_f
+from _markdown import f3, table
 from _table_6_1_accuracy import stage_e
 from _table_6_1_per_size import stage_f
 
@@ -75,13 +76,13 @@ DT = 0.05
 def run(name: str, over: dict):
     """Run a scenario with ``{table: {key: value}}`` replaced (value None removes a key)."""
     data = before_stage_f(name, copy.deepcopy(load_scenario(name).data))
-    for table, keys in over.items():
-        data.setdefault(table, {})
+    for tab, keys in over.items():
+        data.setdefault(tab, {})
         for key, value in keys.items():
             if value is None:
-                data[table].pop(key, None)
+                data[tab].pop(key, None)
             else:
-                data[table][key] = value
+                data[tab][key] = value
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         return run_scenario(validate(data, f"recalibrate-{name}"))
@@ -304,18 +305,6 @@ def lms_plateau():
            "largest sigma_c change under +/-10 %", "kept"),
           [(f"{ma:g}", f"{mb:g}", f3(s2), f3(s3), f"{dev:.2e}", f"{sp:.4f}",
             "yes" if r is best else "") for r in rows for dev, ma, mb, s2, s3, sp in [r]])
-
-
-def table(header, rows):
-    print("| " + " | ".join(header) + " |")
-    print("|" + "---|" * len(header))
-    for row in rows:
-        print("| " + " | ".join(row) + " |")
-    print()
-
-
-def f3(v) -> str:
-    return "inf" if not np.isfinite(v) else f"{v:.3f}"
 
 
 def main():
