@@ -4,8 +4,9 @@ Section V-C leaves rho to the designer and adds that "it may be desirable to all
 processor the opportunity to heuristically select the magnitude of rho". The exact columns of
 Table 6.1 fall with rho_C (exact-2 / exact-3 need rho_C >= 450), but a rigid-only design at a
 high weight excites the unmodelled flexible modes (exact-1 is erratic above 450 and unstable
-from 949). A weight that grows with the design model's size -- rho_C(k) for a model of k modes,
-the rigid body counted as one -- lets each column have its own authority under one setting.
+between 754 and 800, table F1). A weight that grows with the design model's size -- rho_C(k)
+for a model of k modes, the rigid body counted as one -- lets each column have its own
+authority under one setting.
 
 No scenario key does this: it is research only. The designs are intercepted where the
 controller makes them (``updates.add_mode`` for an IMLMS mode, ``updates.update_realize`` for a
@@ -21,7 +22,10 @@ F3. the 144 stage-step settings of stage E at each (rho_C(2), rho_C(3)), the cur
     and the best seven-column score;
 F4. the seven columns and the conflict for the best candidates;
 F5. the MIMO IMLMS run (``spacecraft-mimo``, its own start and stage steps) with its designs at
-    rho_C 100 (as shipped), 300 and 550.
+    rho_C 100 (as shipped), 300 and 550;
+F6. what the current-model check does under sensor noise below the noise sweep's lowest level
+    (0.005-0.02 % of the command, seeds 1-10): the shipped model-building run with the check
+    off and at its default.
 
 Usage: ``.venv/bin/python research/recalibrate_table_6_1.py --stage F`` (about 6 minutes with
 two workers).
@@ -29,6 +33,7 @@ two workers).
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import itertools
 import re
@@ -57,23 +62,28 @@ ALL = ("exact-1", "exact-2", "exact-3", "IMLMS-2", "IMLMS-3", "LMS-2", "LMS-3")
 THESIS = dict(zip(ALL, (0.182, 0.126, 0.083, 0.131, 0.101, 0.169, 0.157), strict=True))
 TOL = 0.03
 
-_WEIGHTS: tuple[float, float, float] = (RHO_1, RHO_1, RHO_1)
 _ADD, _REALIZE = updates.add_mode, updates.update_realize
 
 
-def _weight(k: int) -> float:
-    return _WEIGHTS[min(max(k, 1), len(_WEIGHTS)) - 1]
+@contextlib.contextmanager
+def per_size(weights: tuple[float, ...]):
+    """Inside the block, the controller's mode-add and realize designs use ``weights[k - 1]``
+    for a design model of k modes (research only; restored on exit, so that no other stage of
+    research/recalibrate_table_6_1.py sees it)."""
+    def weight(k: int) -> float:
+        return float(weights[min(max(k, 1), len(weights)) - 1])
 
+    def add_mode(model, identifier, window, design, rho, cfg, **kw):
+        return _ADD(model, identifier, window, design, weight(model.n_blocks + 1), cfg, **kw)
 
-def _add_mode(model, identifier, window, design, rho, cfg, **kw):
-    return _ADD(model, identifier, window, design, _weight(model.n_blocks + 1), cfg, **kw)
+    def update_realize(alpha, beta, design, rho, cfg, dt):
+        return _REALIZE(alpha, beta, design, weight(len(alpha) // 2), cfg, dt)
 
-
-def _update_realize(alpha, beta, design, rho, cfg, dt):
-    return _REALIZE(alpha, beta, design, _weight(len(alpha) // 2), cfg, dt)
-
-
-updates.add_mode, updates.update_realize = _add_mode, _update_realize
+    updates.add_mode, updates.update_realize = add_mode, update_realize
+    try:
+        yield weight
+    finally:
+        updates.add_mode, updates.update_realize = _ADD, _REALIZE
 
 
 def _run(name: str, over: dict):
@@ -93,30 +103,40 @@ def _stable(m: dict) -> bool:
 
 def columns(pair) -> dict:
     """F1 worker: exact-1/2/3, LMS-2/3 and the MIMO-exact sigma_c per output at one pair."""
-    global _WEIGHTS
-    _WEIGHTS = (RHO_1, *pair)
-    out = {}
-    for k in (1, 2, 3):
-        r = _run(f"spacecraft-exact-{k}", {"design": {"rho_regulator": _weight(k)}})
-        out[f"exact-{k}"] = r.metrics["sigma_c"] if _stable(r.metrics) else np.inf
-    for k in (2, 3):
-        r = _run(f"spacecraft-lms-{k}", {})
-        out[f"LMS-{k}"] = r.metrics["sigma_c_50_100s"] if _stable(r.metrics) else np.inf
     from equivsys.reproduce.vi_b import mimo_sigma
 
-    r = _run("spacecraft-mimo-exact", {"design": {"rho_regulator": _weight(3)}})
-    out["MIMO-exact"] = mimo_sigma(r) if _stable(r.metrics) else np.inf
+    out = {}
+    with per_size((RHO_1, *pair)) as weight:
+        for k in (1, 2, 3):
+            r = _run(f"spacecraft-exact-{k}", {"design": {"rho_regulator": weight(k)}})
+            out[f"exact-{k}"] = r.metrics["sigma_c"] if _stable(r.metrics) else np.inf
+        for k in (2, 3):
+            r = _run(f"spacecraft-lms-{k}", {})
+            out[f"LMS-{k}"] = r.metrics["sigma_c_50_100s"] if _stable(r.metrics) else np.inf
+        r = _run("spacecraft-mimo-exact", {"design": {"rho_regulator": weight(3)}})
+        out["MIMO-exact"] = mimo_sigma(r) if _stable(r.metrics) else np.inf
+    return out
+
+
+SPILLOVER_RHOS = (100.0, 450.0, 600.0, 754.0, 800.0, 949.0)
+
+
+def exact_along(rc: float) -> list:
+    """F1 worker: the max abs z of the exact-1/2/3 loops at one weight for every design."""
+    out = []
+    for k in (1, 2, 3):
+        r = _run(f"spacecraft-exact-{k}", {"design": {"rho_regulator": rc}})
+        out.append(r.metrics["closed_loop_max_abs_z"])
     return out
 
 
 def model_building(args) -> dict:
     """F2 / F3 worker: the model-building run at one pair and one stage-step setting."""
-    global _WEIGHTS
     pair, (ma1, ma2, mb1, mb2), tol = args
-    _WEIGHTS = (RHO_1, *pair)
     over = {"identifier": {"mu_alpha": [ma1, 0.0, ma2, 0.0], "mu_beta": [mb1, mb2]},
             "supervisor": {"current_tol": float(tol)}}
-    r = _run("spacecraft-model-building", over)
+    with per_size((RHO_1, *pair)):
+        r = _run("spacecraft-model-building", over)
     adds = [e for e in r.events if e["kind"] == "add-mode"]
     freqs = [max(abs(np.angle(complex(*z))) for z in e["identified_poles"]) / DT for e in adds]
     refused = [(float(e["t"]), [_check(p) for p in
@@ -193,6 +213,11 @@ def stage_f(pool, quick: bool = False) -> None:
            [(f"{p[0]:g}", f"{p[1]:g}", *(_f(c[k]) for k in
              ("exact-1", "exact-2", "exact-3", "LMS-2", "LMS-3", "MIMO-exact")))
             for p, c in cols.items()])
+    print("The exact loops at one weight for every design (max abs z with the true plant):\n")
+    _table(("rho_C", "exact-1", "exact-2", "exact-3"),
+           [(f"{rc:g}", *(f"{z:.5f}" for z in zs))
+            for rc, zs in zip(SPILLOVER_RHOS, pool.map(exact_along, SPILLOVER_RHOS),
+                              strict=True)])
     mb = {tol: dict(zip(PAIRS, pool.map(model_building, [(p, SHIPPED_STEPS, tol)
                                                          for p in PAIRS]), strict=True))
           for tol in (CURRENT_TOL_DEFAULT, CURRENT_TOL_OFF)}
@@ -231,21 +256,60 @@ def stage_f(pool, quick: bool = False) -> None:
            [(f"{rc:g}", str(m["adds"]), _f(m["sigma"]), "yes" if m["stable"] else "no",
              f"{m['max_abs_z']:.5f}", "; ".join(m["refused"]) or "-")
             for rc, m in zip(rcs, pool.map(mimo, rcs), strict=True)])
+    _low_noise_table(pool)
 
 
 def mimo(rc: float) -> dict:
     """F5 worker: spacecraft-mimo with its designs at ``rc`` (its low-authority start kept)."""
     from equivsys.reproduce.vi_b import mimo_sigma
 
-    global _WEIGHTS
-    _WEIGHTS = (rc, rc, rc)  # the intercepted designs of this worker use rc
-    r = _run("spacecraft-mimo", {"design": {"rho_regulator": rc}})
+    with per_size((rc,)):
+        r = _run("spacecraft-mimo", {"design": {"rho_regulator": rc}})
     adds = [e for e in r.events if e["kind"] == "add-mode"]
     refused = [f"t {e['t']:g}: {_check(re.sub(r'^[a-z-]+: ', '', e['rule']))}"
                for e in r.events if e["kind"] == "rejected"]
     return {"sigma": mimo_sigma(r, "100_150s"), "adds": len(adds),
             "stable": bool(r.metrics.get("final_loop_stable")),
             "max_abs_z": r.metrics["closed_loop_max_abs_z"], "refused": refused}
+
+
+LOW_NOISE = (0.00005, 0.0001, 0.0002)
+LOW_SEEDS = tuple(range(1, 11))
+
+
+def low_noise(args) -> dict:
+    """F6 worker: one noise cell of the shipped model-building run at a current-model tol."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from tests.faults import matrix
+
+    fraction, seed, tol = args
+    r = matrix.noise_run("spacecraft-model-building", fraction, seed, {"current_tol": tol})
+    return {"modes": r["mode_frequencies"], "sigma": r["windows"]["sigma_c_100_150s"],
+            "diverged": r["diverged"] is not None or r["recomputed"] is not None}
+
+
+def _low_noise_table(pool) -> None:
+    cells = [(f, s, tol) for f in LOW_NOISE for tol in (CURRENT_TOL_OFF, CURRENT_TOL_DEFAULT)
+             for s in LOW_SEEDS]
+    res = dict(zip(cells, pool.map(low_noise, cells), strict=True))
+    rows = []
+    for f in LOW_NOISE:
+        for tol in (CURRENT_TOL_OFF, CURRENT_TOL_DEFAULT):
+            runs = [res[(f, s, tol)] for s in LOW_SEEDS]
+            third = [m["modes"][1] for m in runs if len(m["modes"]) == 2]
+            off = [w for w in third if abs(w / 2.52 - 1) > 0.05]
+            sig = [m["sigma"] for m in runs]
+            rows.append((f"{100 * f:g} %", "off" if tol == CURRENT_TOL_OFF else f"{tol:g}",
+                         f"{len(third)} of {len(runs)}",
+                         f"{len(off)}" + (f" ({min(off):.3f}-{max(off):.3f})" if off else ""),
+                         f"{min(sig):.3f}-{max(sig):.3f}",
+                         str(sum(m["diverged"] for m in runs))))
+    print("## F6. spacecraft-model-building under low sensor noise, seeds 1-10\n")
+    _table(("noise", "current_tol", "mode 3 installed", "of them > 5 % off (rad/unit)",
+            "sigma_c 100-150", "diverged"), rows)
 
 
 def _counts(items) -> str:

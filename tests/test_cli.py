@@ -97,3 +97,22 @@ def test_list_says_where_the_builtin_scenario_files_are(capsys):
     folder = Path(str(resources.files("equivsys.scenarios")))
     assert str(folder) in first
     assert all((folder / f"{name}.toml").is_file() for name in builtin_scenarios())
+
+
+def test_run_summary_names_the_key_behind_a_refusal_and_the_window_values(tmp_path, capsys):
+    """Found by a new user: the terminal said only "rejected at 100"; the reason, and which
+    [supervisor] key sets the check, were in summary.json alone, and the per-window sigma_c
+    that Table 6.1 compares was not printed. The model-building run with the current-model
+    check at its default refuses the second add (docs/chapter6.md, stage F)."""
+    from importlib import resources
+
+    text = (resources.files("equivsys.scenarios") / "spacecraft-model-building.toml").read_text()
+    assert "current_tol = 1e9\n" in text
+    p = tmp_path / "mb.toml"
+    p.write_text(text.replace("current_tol = 1e9\n", ""))
+    assert main(["run", str(p), "--out", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out
+    assert "refused at 100 time units: add-mode: current: " in out
+    assert "(set by [supervisor] current_tol; 1e9: off)" in out
+    metrics = json.loads((tmp_path / "run" / "summary.json").read_text())["metrics"]
+    assert f"50-100: {metrics['sigma_c_50_100s']:.4g} (thesis 0.131)" in out

@@ -97,3 +97,20 @@ def test_step_rejects_bad_samples():
         comp.update([0.0], [1.0, 2.0])
     with pytest.raises(ValueError, match="margin"):
         comp.is_stable(margin=-0.1)
+
+
+def test_detectability_does_not_depend_on_the_weight_magnitude():
+    """Eq 5.14 needs (Phi, (rho H'H)^(1/2)) detectable, which holds for every rho > 0 or for
+    none. Found by a new user: the model-building design on this model (the rigid body and a
+    first IMLMS mode, section VI-B) was refused at rho_C 1e8 as "does not detect z = 1"
+    while it designed at 550; the PBH test's tolerance, relative to the norm of
+    [Phi; Q^(1/2)], grew with sqrt(rho)."""
+    Phi = [[1.0, 0.05, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+           [0.0, 0.0, 1.9975775268394542, 1.0], [0.0, 0.0, -1.0, 0.0]]
+    Gamma = [[0.00042036851039966], [0.01681474041598634], [-0.1607744144616541],
+             [0.1609701517163669]]
+    H = [[0.4696854864800653, 0.0, 1.0, 1.0]]
+    for rho in (1.0, 550.0, 1e8, 1e9, 1e12):
+        gain = regulator_gain(Phi, Gamma, H, rho)
+        assert np.max(np.abs(np.linalg.eigvals(
+            np.asarray(Phi) - np.asarray(Gamma) @ gain.C))) < 1.0, rho

@@ -179,8 +179,9 @@ def test_vi_b_mimo_probe_breaks_input_but_not_model_collinearity():
 def test_vi_b_mimo_ceiling_along_rigid_direction(runs):
     """The best a loop with u along the rigid-body direction can do: the exact 3-mode MIMO
     design with its input matrix projected on that direction gives sigma_c per output .182
-    (0-50) at rho_C 100, above SISO exact-3 (.110 as shipped; thesis .083), so no IMLMS
-    step-size setting of spacecraft-mimo reaches "below the SISO values" (docs/chapter6.md)."""
+    (0-50) at rho_C 100 (the weight spacecraft-mimo designs with), above SISO exact-3 at the
+    same weight (.147; .110 at the shipped 550; thesis .083), so no IMLMS step-size setting of
+    spacecraft-mimo reaches "below the SISO values" (docs/chapter6.md)."""
     sc = load_scenario("spacecraft-mimo-exact")
     v = np.asarray(plant_modes(sc)[0]["b"], float)
     v /= np.linalg.norm(v)
@@ -192,5 +193,8 @@ def test_vi_b_mimo_ceiling_along_rigid_direction(runs):
                             C=np.asarray(c.C).tolist(), F=np.asarray(c.F).tolist())
     m = run_scenario(validate(d, "spacecraft-mimo-exact, input along v")).metrics
     assert m["closed_loop_stable"]
-    assert m["sigma_c_per_output"] > runs[3].metrics["sigma_c_per_output"]
+    d3 = copy.deepcopy(runs[3].scenario.data)
+    d3["design"]["rho_regulator"] = 100.0  # like with like: spacecraft-mimo's design weight
+    siso = run_scenario(validate(d3, "exact-3 at rho 100")).metrics["sigma_c_per_output"]
+    assert m["sigma_c_per_output"] > siso > runs[3].metrics["sigma_c_per_output"]
     assert m["sigma_c_per_output"] == pytest.approx(0.182, abs=0.005)  # thesis exact MIMO .038

@@ -181,6 +181,7 @@ def test_converged_order_6_lms_is_a_diagnostic_only(vals):
     s = r.metrics["sigma_c_50_100s"]
     assert r.metrics["closed_loop_stable"]
     assert vals["exact-3"]["sigma_c"] < s < vals["LMS-3"]["sigma_c"]
+    assert s - vals["exact-3"]["sigma_c"] < 0.01  # the true model: close to the exact 3 modes
     assert s == pytest.approx(0.116, abs=0.002)  # thesis LMS-3 .157: not this column
 
 

@@ -21,6 +21,7 @@ from equivsys.cli.args import (
     _writable_folder,
 )
 from equivsys.cli.console import _Console
+from equivsys.cli.explain import refusal_lines, window_line
 from equivsys.cli.output import _check_out, _clear, _leftovers
 
 #: Metrics the run summary explains, in order: key -> (short name, what it means).
@@ -132,10 +133,16 @@ def _run_summary(res: Any, out: Path, elapsed: float, console: _Console,
     if m.get("diverged_at_s") is not None:
         console.info(f"  diverged at {m['diverged_at_s']:g} {tu}: the estimates stopped being "
                      f"finite")
+    windows = window_line(m, sc.data.get("reference", {}).get("thesis_sigma_c"))
+    if windows is not None:
+        console.info(f"  {'windows':{w}s} {'':>9s}   sigma_c per [merit] window ({tu}): "
+                     f"{windows}")
     if res.events:
         kinds = ", ".join(f"{e.get('kind', 'event')} at {e['t']:.4g}" for e in res.events[:6])
         more = f" and {len(res.events) - 6} more" if len(res.events) > 6 else ""
         console.info(f"  {'events':{w}s} {len(res.events):>9d}   {kinds}{more} ({tu})")
+        for line in refusal_lines(res.events, tu):
+            console.info(line)
     if console.verbosity >= 2:
         console.detail("  every metric:")
         for k, v in m.items():

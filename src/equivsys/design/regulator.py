@@ -107,7 +107,10 @@ def _regulator(Phi, Gamma, H, rho, Q, Qu, method="auto"):
         )
     w, V = np.linalg.eigh(Qx)
     Qhalf = (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
-    bad = unobservable_modes(Phi, Qhalf)
+    # detectability does not depend on the weight's magnitude, but the PBH tolerance is
+    # relative to ||[Phi; Q^(1/2)]||: test the unit-norm square root
+    scale = float(np.linalg.norm(Qhalf, 2))
+    bad = unobservable_modes(Phi, Qhalf / scale if scale > 0.0 else Qhalf)
     if bad.size:
         which = "Q" if Q is not None else "rho H'H (i.e. (Phi, H))"
         raise UndetectableModeError(

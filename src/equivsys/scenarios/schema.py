@@ -460,7 +460,8 @@ SCHEMA: dict[str, Key | Table] = {
             "gain_margin": Key("float", positive=True,
                                doc="input-gain factor the new loop must tolerate (1: off)"),
             "current_tol": Key("float", nonneg=True,
-                               doc="new loop with the current model: radius at most 1 + tol"),
+                               doc="new loop with the current model: radius at most 1 + tol "
+                                   "(1e9: off)"),
             "probation_s": Key("float", doc="probation after an install (negative: the wait)"),
             "fallback_loss_ratio": Key(
                 "float", positive=True,
