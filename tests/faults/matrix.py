@@ -743,7 +743,11 @@ def ablation_summary() -> str:
     parts.append("The validation refuses the equation-error identifiers' noise-biased modes "
                  "(eqs 2.38/2.69), which would otherwise be installed; the optional "
                  "identified-model and gain-margin tests are off by default because they "
-                 "alter noise-free reproductions.")
+                 "alter noise-free reproductions. spacecraft-model-building ships with the "
+                 "current-model test off (it refuses the thesis's correct second add; "
+                 "docs/chapter6.md), so that row changes nothing there; below the sweep's "
+                 "noise levels that test does refuse wrong third modes (research/"
+                 "recalibrate_table_6_1.py --stage F, table F6).")
     return " ".join(parts)
 
 
